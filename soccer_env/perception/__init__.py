@@ -1,5 +1,17 @@
 """Perception layer: what each robot believes (the world itself stays ground truth)."""
 
+from __future__ import annotations
+
+from typing import Any
+
 from soccer_env.perception.base import Perception, PerfectPerception
 
-__all__ = ["Perception", "PerfectPerception"]
+
+def make_perception(config: Any = None) -> Perception:
+    """The perception model for an env config value; ``None`` means ground truth."""
+    if config is None:
+        return PerfectPerception()
+    raise TypeError(f"perception: expected None, got {type(config).__name__}")
+
+
+__all__ = ["Perception", "PerfectPerception", "make_perception"]

@@ -1,0 +1,1 @@
+"""Figure modules for scripts/reproduce.py."""
