@@ -7,8 +7,11 @@ from typing import Any
 from soccer_env.perception.base import Perception, PerfectPerception
 
 
-def make_perception(config: Any = None) -> Perception:
-    """The perception model for an env config value; ``None`` means ground truth."""
+def make_perception(config: Any = None, *, dt: float) -> Perception:
+    """The perception model for an env config value; ``None`` means ground truth.
+
+    :param dt: control period (s): rates and latencies in the config are converted with it.
+    """
     if config is None:
         return PerfectPerception()
     raise TypeError(f"perception: expected None, got {type(config).__name__}")
