@@ -1,0 +1,116 @@
+"""Timed linear interpolation of DAVG paths (planners.trajectory)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from planners.davg import DAVGConfig, DAVGPlanner
+from planners.trajectory import (
+    Reference,
+    TrajectoryConfig,
+    path_duration,
+    path_knots,
+    sample_path,
+)
+
+
+def rollout(x0: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
+    """The paper's discrete humanoid model, section III-A."""
+    xs = [np.asarray(x0, dtype=float)]
+    for uk in u:
+        th = xs[-1][2]
+        rot = np.array(
+            [[math.cos(th), -math.sin(th), 0], [math.sin(th), math.cos(th), 0], [0, 0, 1]]
+        )
+        xs.append(xs[-1] + rot @ uk * dt)
+    return np.array(xs)
+
+
+def test_config_validation() -> None:
+    assert TrajectoryConfig() == TrajectoryConfig(nominal_speed=1.0, turn_rate=1.5)
+    for field in ("nominal_speed", "turn_rate"):
+        for bad in (0.0, -1.0, math.nan, math.inf):
+            with pytest.raises(ValueError, match=field):
+                TrajectoryConfig(**{field: bad})
+    with pytest.raises(AttributeError):
+        TrajectoryConfig().turn_rate = 2.0  # type: ignore[misc]
+
+
+def test_duration_counts_walking_and_turning() -> None:
+    cfg = TrajectoryConfig(nominal_speed=0.5, turn_rate=2.0)
+    wp = [[0, 0], [2, 0], [2, 1]]
+    assert path_duration(wp, 0.0, cfg) == pytest.approx(2 / 0.5 + (math.pi / 2) / 2 + 1 / 0.5)
+    assert path_duration(wp, math.pi, cfg, goal_heading=0.0) == pytest.approx(
+        math.pi / 2 + 4 + math.pi / 4 + 2 + math.pi / 4
+    )
+    assert path_duration([[1, 1]], 0.0, cfg) == 0.0
+
+
+def test_states_follow_path_and_face_segments() -> None:
+    wp = np.array([[0, 0], [1, 0], [1, 1]], dtype=float)
+    ref = sample_path(wp, 0.0, 0.25, 12, TrajectoryConfig(1.0, 1.5), goal_heading=math.pi)
+    assert isinstance(ref, Reference)
+    assert ref.t.shape == (13,) and ref.x.shape == (13, 3) and ref.u.shape == (12, 3)
+    np.testing.assert_allclose(ref.t, 0.25 * np.arange(13))
+    np.testing.assert_allclose(
+        ref.x[:5], np.column_stack([np.arange(5) / 4, np.zeros(5), np.zeros(5)]), atol=1e-12
+    )
+    # At the corner it turns in place at the turn rate (ω = 1.5), then walks north facing π/2.
+    np.testing.assert_allclose(ref.u[4:8], [[0, 0, 1.5]] * 4, atol=1e-12)
+    np.testing.assert_allclose(ref.x[10:, 2], math.pi / 2)
+    np.testing.assert_allclose(ref.u[9:], [[1, 0, 0]] * 3, atol=1e-12)
+
+
+def test_inputs_reproduce_states_with_the_discrete_model() -> None:
+    rng = np.random.default_rng(7)
+    obstacles = np.column_stack(
+        [rng.uniform(-4, 4, 6), rng.uniform(-3, 3, 6), rng.uniform(0.3, 0.8, 6)]
+    )
+    path = DAVGPlanner(DAVGConfig(n_sides=10)).plan((-6, 0, 2.5), (6, 1, -1.0), obstacles)
+    for dt in (0.05, 0.25, 0.7):
+        ref = sample_path(path.waypoints, 2.5, dt, 80, goal_heading=-1.0)
+        np.testing.assert_allclose(rollout(ref.x[0], ref.u, dt), ref.x, atol=1e-9)
+
+
+def test_holds_goal_after_end_and_unwraps_heading() -> None:
+    wp = [[0, 0], [-1, 0.0]]
+    ref = sample_path(wp, 3.0, 0.5, 20, goal_heading=-3.0)
+    assert ref.x[-1, :2].tolist() == [-1.0, 0.0]
+    np.testing.assert_allclose(ref.u[-3:], 0.0)
+    # Headings continuous: 3.0 → π → 2π − 3.0 (i.e. -3.0 unwrapped), never jumping by 2π.
+    assert np.max(np.abs(np.diff(ref.x[:, 2]))) < 1.0
+    assert ref.x[-1, 2] == pytest.approx(2 * math.pi - 3.0)
+
+
+def test_elapsed_offsets_the_samples() -> None:
+    wp = [[0, 0], [4, 0]]
+    late = sample_path(wp, 0.0, 0.5, 4, elapsed=1.0)
+    np.testing.assert_allclose(late.x[:, 0], [1.0, 1.5, 2.0, 2.5, 3.0])
+    np.testing.assert_allclose(late.t, [1.0, 1.5, 2.0, 2.5, 3.0])
+
+
+def test_knots_skip_repeated_waypoints() -> None:
+    times, poses = path_knots([[0, 0], [0, 0], [1, 0]], 0.0, TrajectoryConfig())
+    assert times.tolist() == [0.0, 1.0] and poses.shape == (2, 3)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"waypoints": [[0, 0, 0]]}, "waypoints"),
+        ({"waypoints": [[0, math.nan]]}, "waypoints"),
+        ({"dt": 0.0}, "dt"),
+        ({"n_steps": 0}, "n_steps"),
+        ({"n_steps": 2.5}, "n_steps"),
+        ({"start_heading": math.inf}, "start_heading"),
+        ({"goal_heading": math.nan}, "goal_heading"),
+        ({"elapsed": -1.0}, "elapsed"),
+    ],
+)
+def test_bad_input(kwargs: dict, name: str) -> None:
+    args = {"waypoints": [[0, 0], [1, 0]], "start_heading": 0.0, "dt": 0.1, "n_steps": 5} | kwargs
+    with pytest.raises(ValueError, match=name):
+        sample_path(**args)
