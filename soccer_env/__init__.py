@@ -1,0 +1,43 @@
+"""Humanoid soccer simulator (pymunk) with PettingZoo and Gymnasium APIs.
+
+``soccer_env.parallel_env(**kwargs)`` / ``soccer_env.env(**kwargs)`` build the multi-agent envs;
+importing the package registers the single-agent Gymnasium ids ``soccer_env/GoToBall-v0`` and
+``soccer_env/Match-v0``.
+"""
+
+from __future__ import annotations
+
+import gymnasium
+
+from soccer_env.config import (
+    EnvConfig,
+    FieldConfig,
+    PhysicsConfig,
+    RobotConfig,
+    TaskConfig,
+    make_config,
+)
+from soccer_env.env import SoccerParallelEnv
+from soccer_env.env import SoccerParallelEnv as raw_env
+from soccer_env.factory import env, parallel_env
+
+GYM_IDS = ("soccer_env/GoToBall-v0", "soccer_env/Match-v0")
+
+if "soccer_env/GoToBall-v0" not in gymnasium.registry:
+    gymnasium.register(id="soccer_env/GoToBall-v0", entry_point="soccer_env.gym_envs:GoToBallEnv")
+if "soccer_env/Match-v0" not in gymnasium.registry:
+    gymnasium.register(id="soccer_env/Match-v0", entry_point="soccer_env.gym_envs:MatchEnv")
+
+__all__ = [
+    "GYM_IDS",
+    "EnvConfig",
+    "FieldConfig",
+    "PhysicsConfig",
+    "RobotConfig",
+    "SoccerParallelEnv",
+    "TaskConfig",
+    "env",
+    "make_config",
+    "parallel_env",
+    "raw_env",
+]

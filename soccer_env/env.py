@@ -1,0 +1,459 @@
+"""The PettingZoo ParallelEnv: the control loop around the pymunk world."""
+
+from __future__ import annotations
+
+import math
+from typing import Any, ClassVar
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from soccer_env.actions import ACTION_DIM, _to_command, validate_actions
+from soccer_env.behaviours import make_human_behaviour, make_robot_behaviour
+from soccer_env.config import EnvConfig, make_config
+from soccer_env.info import agent_info, other_bodies, perfect_percepts, robot_info
+from soccer_env.metrics import EpisodeMetrics
+from soccer_env.observation import ObservationBuilder
+from soccer_env.perception import PerfectPerception, make_perception
+from soccer_env.render import Overlay
+from soccer_env.rewards import gotoball_terms, match_terms, zero_terms
+from soccer_env.scenarios import Scenario, resolve_scenario, sample_start
+from soccer_env.state import Percept, WorldState
+from soccer_env.world import World
+
+# Stream keys for the per-consumer generators: adding a consumer must not shift the others.
+_START, _PERCEPTION, _ROBOT, _HUMAN = 0, 1, 2, 3
+
+
+class SoccerParallelEnv(ParallelEnv):
+    """
+    ## Description
+
+    Humanoid soccer on a 14 m x 9 m RoboCup adult-size pitch simulated with pymunk. Robots are
+    discs (radius 0.3 m, 35 kg) driven by body-frame velocity commands with separate speed and
+    acceleration limits (the paper's model, section III-A), humans (referees, handlers) are moving
+    discs, the ball rolls with resistance. Which robots are agents (``"external"``) and which are
+    scripted is set by the scenario. Blue attacks +x, red attacks -x; agents are named
+    ``blue_0, blue_1, ..., red_0, ...``. Each control step the world is turned into ground truth
+    (``WorldState``), the perception model turns it into one ``Percept`` per robot, and
+    observations and ``info`` are built from percepts.
+
+    ## Action Space
+
+    ``Box(-1, 1, (4,), float32)`` per agent: ``a[0]`` forward speed (``a < 0`` scales to
+    ``|vx_min|`` = 0.6 m/s, ``a > 0`` to ``vx_max`` = 2.0 m/s), ``a[1] * vy_max`` (0.6 m/s)
+    sideways, ``a[2] * omega_max`` (2 rad/s) turning, kick when ``a[3] > 0`` (if the ball is
+    within 0.15 m in front, within 0.8 rad of the heading). Finite values outside [-1, 1] are
+    clipped; NaN/inf, a wrong shape, or an unknown/missing agent key raise ``ValueError``. Use
+    ``soccer_env.actions.action_to_command`` / ``command_to_action`` to convert.
+
+    ## Observation Space
+
+    ``Box(-1, 1, (15 + 6K,), float32)`` (K = 6 by default: 51 entries), built from the percept
+    (perceived, not true, data); every entry is clipped to [-1, 1]:
+
+    | index   | entry                                             | scale                   |
+    |---------|---------------------------------------------------|-------------------------|
+    | 0, 1    | own position estimate x, y                        | / 7 m, / 4.5 m          |
+    | 2, 3    | cos, sin of own heading estimate                  | 1                       |
+    | 4, 5, 6 | own velocity estimate vx, vy (body frame), omega  | / 2, / 0.6, / 2         |
+    | 7, 8    | ball (last known) relative position, body frame   | / 7 m (0 if never seen) |
+    | 9       | ball detected this step                           | 0 / 1                   |
+    | 10      | time since the ball was last seen                 | / 5 s, capped at 1      |
+    | 11+6k.. | k-th nearest perceived body: dx, dy (body frame)  | / 7 m                   |
+    |         | radius                                            | / 1 m                   |
+    |         | relative velocity dvx, dvy (body frame)           | / 2 m/s                 |
+    |         | mask (1 = slot holds a body, 0 = empty)           | 0 / 1                   |
+    | 11+6K   | target relative position dx, dy (body frame)      | / 7 m                   |
+    | 13+6K   | team (+1 blue, -1 red)                            | 1                       |
+    | 14+6K   | time remaining                                    | / time limit            |
+
+    The target is the last known ball for ``gotoball`` and the opponent goal centre for ``match``.
+
+    ``info[agent]`` holds the structured data a planner needs, clearly separated:
+    ``"estimate"`` (pose (3,), velocity (3,) world frame, ball (2,), ball_visible, ball_age,
+    obstacles (k, 3) rows (x, y, r), obstacle_velocity (k, 2)), ``"truth"`` (pose, velocity,
+    ball, ball_velocity, obstacles (k, 3) of all other active bodies), ``"robot"`` (radius, team,
+    limits), ``"target"`` (2,), ``"time"`` (s), ``"rewards"`` (per-term), and at the agent's last
+    step ``"episode_metrics"`` (see :mod:`soccer_env.info` and :mod:`soccer_env.metrics`).
+
+    ## Rewards
+
+    ``gotoball``: ``progress`` = ``progress_weight`` x reduction of the true robot-to-ball gap (m);
+    ``collision`` = -``collision_penalty`` per new collision; ``time`` = -``time_penalty`` per step;
+    ``success`` = +``success_bonus`` on reaching the ball. ``match``: ``goal`` = +-``goal_reward``
+    for a goal scored / conceded by the agent's team; ``ball_progress`` = ``ball_progress_weight`` x
+    the ball's progress toward the opponent goal (m); plus ``collision`` and ``time`` as above.
+    The reward is the sum; the terms are in ``info[agent]["rewards"]``.
+
+    ## Starting State
+
+    Drawn from the scenario with the env's seed: fixed poses as given, spawn regions sampled
+    uniformly without overlaps. Default scenario: ``gotoball_default`` or ``match_default``.
+
+    ## Episode End
+
+    Termination: ``gotoball`` - the agent's robot edge is within ``reach_distance`` (0.15 m) of the
+    ball edge (that agent only); ``match`` - a goal (all agents, if ``end_on_goal``). Truncation:
+    the time limit (scenario's, else ``task.time_limit``, 30 s). A ball fully over a touch or goal
+    line outside the goal mouth (in ``gotoball`` also inside it) is dropped back in 0.3 m inside
+    the nearest point, or ends the episode (terminated, all agents) if ``task.ball_out="end"``.
+
+    ## Arguments
+
+    | argument     | default  | meaning                                                       |
+    |--------------|----------|---------------------------------------------------------------|
+    | render_mode  | None     | "human" (window) or "rgb_array" (uint8 H x W x 3, no window)  |
+    | config       | None     | an ``EnvConfig`` or dict; the keywords below override it       |
+    | task         | gotoball | "gotoball" / "match", or a ``TaskConfig`` / dict               |
+    | scenario     | None     | a scenario name, ``Scenario`` or dict (None: task default)    |
+    | perception   | None     | passed to ``make_perception`` (None: ground truth)            |
+    | field, robot, physics | defaults | ``FieldConfig`` etc. or dicts of overrides         |
+    | n_obs_bodies | 6        | K, bodies in the observation vector                           |
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {
+        "name": "soccer_v0",
+        "render_modes": ["human", "rgb_array"],
+        "render_fps": 20,
+        "is_parallelizable": True,
+    }
+
+    def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be one of {self.metadata['render_modes']} or None, "
+                f"got {render_mode!r}"
+            )
+        self.render_mode = render_mode
+        self.config: EnvConfig = make_config(kwargs.pop("config", None), **kwargs)
+        cfg = self.config
+        self.scenario: Scenario = resolve_scenario(cfg.scenario, f"{cfg.task.kind}_default")
+        sc = self.scenario
+        self.robot_names = sc.robot_names()
+        self.robot_teams = tuple(r.team for r in sc.robots)
+        self.possible_agents = list(sc.external_names())
+        self.agents: list[str] = []
+        self._index = {name: i for i, name in enumerate(self.robot_names)}
+        self.control_dt = cfg.physics.control_dt
+        self.time_limit = sc.time_limit if sc.time_limit is not None else cfg.task.time_limit
+        self.max_steps = int(np.ceil(self.time_limit / self.control_dt - 1e-9))
+        self._obs = ObservationBuilder(cfg)
+        obs_space = spaces.Box(-1.0, 1.0, (self._obs.size,), np.float32)
+        act_space = spaces.Box(-1.0, 1.0, (ACTION_DIM,), np.float32)
+        self._observation_spaces = {a: obs_space for a in self.possible_agents}
+        self._action_spaces = {a: act_space for a in self.possible_agents}
+        for a in self.possible_agents[1:]:  # distinct objects so seeding one leaves the others
+            self._observation_spaces[a] = spaces.Box(-1.0, 1.0, (self._obs.size,), np.float32)
+            self._action_spaces[a] = spaces.Box(-1.0, 1.0, (ACTION_DIM,), np.float32)
+        perception_cfg = sc.perception if sc.perception is not None else cfg.perception
+        self._perception = make_perception(perception_cfg, dt=self.control_dt)
+        self._robot_behaviours = {
+            i: make_robot_behaviour(r.behaviour, **r.params)
+            for i, r in enumerate(sc.robots)
+            if not r.external
+        }
+        self._human_behaviours = [make_human_behaviour(h.behaviour, **h.params) for h in sc.humans]
+        self._external_idx = np.array([self._index[a] for a in self.possible_agents], dtype=int)
+        self._team_sign = np.array([1.0 if t == "blue" else -1.0 for t in self.robot_teams])
+        self._team_sign_l = self._team_sign.tolist()
+        n_bodies = len(sc.robots) + len(sc.humans)
+        self._others = [np.delete(np.arange(n_bodies), i) for i in range(len(sc.robots))]
+        self._gotoball = cfg.task.kind == "gotoball"
+        geometry = cfg.field.geometry
+        self._goals = [geometry.opponent_goal(t) for t in self.robot_teams]
+        self._metrics = EpisodeMetrics(cfg.physics.ball_radius, cfg.robot.reach_distance)
+        self._robot_info = {
+            a: robot_info(cfg.robot, self.robot_teams[self._index[a]]) for a in self.possible_agents
+        }
+        self.overlay = Overlay()
+        self._renderer: Any = None
+        self._seed_seq: np.random.SeedSequence | None = None
+        self._episode = 0
+        self.world: World | None = None
+        self._state: WorldState | None = None
+        self._percepts: list[Percept] = []
+        self._bodies_cache: tuple[Any, ...] = (None, None, None)
+
+    # -- spaces ---------------------------------------------------------------------------------
+
+    def observation_space(self, agent: str) -> spaces.Box:
+        return self._observation_spaces[self._check_agent(agent)]
+
+    def action_space(self, agent: str) -> spaces.Box:
+        return self._action_spaces[self._check_agent(agent)]
+
+    def _check_agent(self, agent: str) -> str:
+        if agent not in self._action_spaces:
+            raise ValueError(f"unknown agent {agent!r}; agents: {self.possible_agents}")
+        return agent
+
+    # -- randomness -----------------------------------------------------------------------------
+
+    def _rng(self, *key: int) -> np.random.Generator:
+        """An independent generator for one consumer in this episode."""
+        ss = self._seed_seq
+        assert ss is not None
+        child = np.random.SeedSequence(ss.entropy, spawn_key=(*ss.spawn_key, self._episode, *key))
+        return np.random.default_rng(child)
+
+    # -- episode --------------------------------------------------------------------------------
+
+    def reset(
+        self, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
+        """Start an episode. ``options`` is accepted for API compatibility and unused."""
+        if seed is not None:
+            self._seed_seq = np.random.SeedSequence(seed)
+            self._episode = 0
+        elif self._seed_seq is None:
+            self._seed_seq = np.random.SeedSequence()
+        else:
+            self._episode += 1
+        cfg, sc = self.config, self.scenario
+        poses, humans, ball = sample_start(
+            sc, self._rng(_START), cfg.robot.radius, cfg.physics.ball_radius
+        )
+        human_radius = np.array([h.radius for h in sc.humans], dtype=float)
+        if self.world is None:
+            self.world = World(
+                cfg.field, cfg.robot, cfg.physics, self.robot_names, self.robot_teams, human_radius
+            )
+        self.world.reset(poses, humans, ball, np.array([h.active for h in sc.humans], dtype=bool))
+        state, *_ = self.world.snapshot()
+        self._perception.reset(state, self._rng(_PERCEPTION))
+        for i, beh in self._robot_behaviours.items():
+            beh.reset(i, state, self._rng(_ROBOT, i))
+        for j, beh in enumerate(self._human_behaviours):
+            beh.reset(j, state, self._rng(_HUMAN, j))
+        self.agents = list(self.possible_agents)
+        self._steps = 0
+        self._observe_world()
+        self._metrics.reset(state, self.robot_teams)
+        self._prev_gap = self._metrics.update(state, self.world.collisions)
+        self._prev_ball_goal = self._ball_to_goal(state)
+        self._prev_collisions = np.zeros(len(self.robot_names), dtype=np.int64)
+        self._reached = self._prev_gap <= cfg.robot.reach_distance
+        self.overlay.clear()
+        observations = {a: self._observe(a) for a in self.agents}
+        infos = {a: self._info(a, zero_terms(cfg.task.kind)) for a in self.agents}
+        if self.render_mode == "human":
+            self.render()
+        return observations, infos
+
+    def _ball_to_goal(self, state: WorldState) -> np.ndarray:
+        """Per robot, the ball's distance (m) to the goal that robot's team attacks."""
+        hl = state.field.half_length
+        goal_x = self._team_sign * hl
+        return np.hypot(goal_x - state.ball_position[0], state.ball_position[1])
+
+    def step(
+        self, actions: dict[str, np.ndarray]
+    ) -> tuple[
+        dict[str, np.ndarray],
+        dict[str, float],
+        dict[str, bool],
+        dict[str, bool],
+        dict[str, dict[str, Any]],
+    ]:
+        if self.world is None:
+            raise RuntimeError("call reset() before step()")
+        acts = validate_actions(actions, self.agents)
+        world, state, cfg = self.world, self._state, self.config
+        dt = self.control_dt
+        n = len(self.robot_names)
+        cmd = [[0.0, 0.0, 0.0, 0.0] for _ in range(n)]
+        for agent, a in acts.items():
+            cmd[self._index[agent]] = _to_command(a, cfg.robot)
+        for i, beh in self._robot_behaviours.items():
+            # A scripted behaviour must not crash the loop: non-finite commands become zero.
+            c = np.asarray(beh.act(i, state, self._percepts[i], dt), dtype=float).reshape(-1)
+            c = [v if math.isfinite(v) else 0.0 for v in c[:4].tolist()]
+            cmd[i][: len(c)] = c
+        if self._human_behaviours:
+            hv = []
+            active = []
+            teleport: list[np.ndarray | None] = []
+            for j, beh in enumerate(self._human_behaviours):
+                hc = beh.act(j, state, dt)
+                v = np.asarray(hc.velocity, dtype=float).reshape(2).tolist()
+                hv.append([x if math.isfinite(x) else 0.0 for x in v])
+                active.append(bool(hc.active))
+                teleport.append(hc.teleport)
+            world.command_humans(hv, active, teleport)
+        for i in range(n):
+            if cmd[i][3] > 0.5:
+                world.kick(i)
+        world.command_robots(cmd)
+        world.step()
+
+        event = world.ball_event()
+        goal_for: str | None = None
+        ball_out_end = False
+        if event in ("blue", "red") and cfg.task.kind == "match":
+            goal_for = event
+            self._metrics.score(event)
+            if not cfg.task.end_on_goal:
+                world.place_ball(np.zeros(2))
+        elif event is not None:
+            if cfg.task.ball_out == "end":
+                ball_out_end = True
+            else:
+                world.drop_ball_in()
+
+        state = self._observe_world()
+        bodies, _, active = self._bodies()
+        gap = self._metrics.update(state, world.collisions, bodies, active)
+        self._steps += 1
+        total_coll = world.collisions.sum(axis=1)
+        new_coll = total_coll - self._prev_collisions
+        self._prev_collisions = total_coll
+        reached_now = (gap <= cfg.robot.reach_distance) & ~self._reached
+        self._reached |= reached_now
+        ball_goal = self._ball_to_goal(state)
+        truncated_all = bool(self._steps >= self.max_steps)
+        task = cfg.task
+
+        observations, rewards, terms, truncs, infos = {}, {}, {}, {}, {}
+        new_coll_l = new_coll.tolist()
+        gap_l, prev_gap_l = gap.tolist(), self._prev_gap.tolist()
+        ball_goal_l, prev_ball_goal_l = ball_goal.tolist(), self._prev_ball_goal.tolist()
+        reached_l, reached_now_l = self._reached.tolist(), reached_now.tolist()
+        for agent in self.agents:
+            i = self._index[agent]
+            if self._gotoball:
+                terms_i = gotoball_terms(
+                    task, prev_gap_l[i], gap_l[i], new_coll_l[i], reached_now_l[i]
+                )
+                terminated = reached_l[i]
+            else:
+                terms_i = match_terms(
+                    task,
+                    self.robot_teams[i],
+                    goal_for,
+                    prev_ball_goal_l[i],
+                    ball_goal_l[i],
+                    new_coll_l[i],
+                )
+                terminated = goal_for is not None and task.end_on_goal
+            terminated = terminated or ball_out_end
+            rewards[agent] = float(sum(terms_i.values()))
+            terms[agent] = terminated
+            truncs[agent] = truncated_all and not terminated
+            observations[agent] = self._observe(agent)
+            infos[agent] = self._info(agent, terms_i)
+            if terminated or truncated_all:
+                infos[agent]["episode_metrics"] = self._metrics.result(i, self._success(i))
+        self._prev_gap = gap
+        self._prev_ball_goal = ball_goal
+        self.agents = [a for a in self.agents if not (terms[a] or truncs[a])]
+        if self.render_mode == "human":
+            self.render()
+        return observations, rewards, terms, truncs, infos
+
+    def _success(self, i: int) -> bool:
+        if self.config.task.kind == "gotoball":
+            return bool(self._reached[i])
+        team = self.robot_teams[i]
+        other = "red" if team == "blue" else "blue"
+        return self._metrics.goals[team] > self._metrics.goals[other]
+
+    # -- observation and info -------------------------------------------------------------------
+
+    def _observe(self, agent: str) -> np.ndarray:
+        i = self._index[agent]
+        p = self._percepts[i]
+        target = p.ball if self._gotoball else self._goals[i]
+        if not math.isfinite(target[0]):
+            target = p.pose[:2]  # ball never seen: no target offset
+        time_left = max(0.0, 1.0 - self._steps / self.max_steps)
+        return self._obs.build(p, target, self._team_sign_l[i], time_left)
+
+    def _observe_world(self) -> WorldState:
+        """Snapshot the world and run perception (the once-per-step ground truth -> percepts)."""
+        assert self.world is not None
+        state, bodies, bvel, active = self.world.snapshot()
+        self._state = state
+        self._bodies_cache = (bodies, bvel, active)
+        if type(self._perception) is PerfectPerception:
+            others = [other_bodies(i, active, self._others) for i in range(state.n_robots)]
+            self._percepts = perfect_percepts(state, bodies, bvel, others)
+        else:
+            self._percepts = self._perception.perceive(state)
+        return state
+
+    def _bodies(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(bodies, velocities, active) of the current state, computed once per step."""
+        return self._bodies_cache
+
+    def _info(self, agent: str, reward_terms: dict[str, float]) -> dict[str, Any]:
+        i = self._index[agent]
+        assert self._state is not None
+        bodies, bvel, active = self._bodies_cache
+        return agent_info(
+            i,
+            self._percepts[i],
+            self._state,
+            bodies,
+            bvel,
+            other_bodies(i, active, self._others),
+            self._robot_info[agent],
+            None if self._gotoball else self._goals[i],
+            reward_terms,
+        )
+
+    # -- accessors ------------------------------------------------------------------------------
+
+    @property
+    def world_state(self) -> WorldState | None:
+        """The latest ground truth (for evaluation and rendering)."""
+        return self._state
+
+    @property
+    def percepts(self) -> list[Percept]:
+        """The latest percepts, one per robot in ``robot_names`` order."""
+        return self._percepts
+
+    def state(self) -> np.ndarray:
+        """A global ground-truth vector (robot poses and velocities, humans, ball) for CTDE."""
+        s = self._state
+        if s is None:
+            raise RuntimeError("call reset() before state()")
+        return np.concatenate(
+            [
+                s.robot_pose.ravel(),
+                s.robot_velocity.ravel(),
+                s.human_position.ravel(),
+                s.human_velocity.ravel(),
+                s.ball_position,
+                s.ball_velocity,
+            ]
+        ).astype(np.float32)
+
+    # -- rendering ------------------------------------------------------------------------------
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            return None
+        if self._state is None:
+            raise RuntimeError("call reset() before render()")
+        if self._renderer is None:
+            from soccer_env.render import Renderer
+
+            self._renderer = Renderer(self.config, self.render_mode, self.metadata["render_fps"])
+        return self._renderer.render(self._state, self._percepts, self.overlay)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        d = self.__dict__.copy()
+        d["_renderer"] = None  # pygame surfaces do not pickle; recreated on the next render
+        return d

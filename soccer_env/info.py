@@ -1,0 +1,109 @@
+"""The per-agent ``info`` dict (estimate vs truth, clearly separated) and the ground-truth percepts.
+
+Layout (also in ``SoccerParallelEnv``'s docstring): ``estimate`` (from the robot's Percept),
+``truth`` (ground truth, for metrics and privileged learning), ``robot`` (radius, team, limits),
+``target``, ``time``, ``rewards`` (per term), and ``episode_metrics`` at the agent's last step.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from soccer_env.config import RobotConfig
+from soccer_env.state import Percept, WorldState
+
+
+def robot_info(cfg: RobotConfig, team: str) -> dict[str, Any]:
+    """The static ``info["robot"]`` entry a planner needs."""
+    return {
+        "radius": cfg.radius,
+        "team": team,
+        "limits": {
+            "vx_min": cfg.vx_min,
+            "vx_max": cfg.vx_max,
+            "vy_max": cfg.vy_max,
+            "omega_max": cfg.omega_max,
+            "ax_max": cfg.ax_max,
+            "ay_max": cfg.ay_max,
+            "alpha_max": cfg.alpha_max,
+        },
+    }
+
+
+def other_bodies(i: int, active: np.ndarray, all_others: list[np.ndarray]) -> np.ndarray:
+    """Row indices of every active body except robot ``i`` (precomputed when all are active)."""
+    if active.all():
+        return all_others[i]
+    mask = active.copy()
+    mask[i] = False
+    return np.flatnonzero(mask)
+
+
+def perfect_percepts(
+    state: WorldState, bodies: np.ndarray, bvel: np.ndarray, others: list[np.ndarray]
+) -> list[Percept]:
+    """Exactly :class:`~soccer_env.perception.PerfectPerception`'s output, but from the world
+    snapshot's arrays and precomputed indices (``others[i]``: rows seen by robot ``i``). The
+    ground-truth setting is the one the throughput benchmark runs; tests check the equality."""
+    return [
+        Percept(
+            pose=state.robot_pose[i].copy(),
+            velocity=state.robot_velocity[i].copy(),
+            ball=state.ball_position.copy(),
+            ball_visible=True,
+            ball_age=0.0,
+            obstacles=bodies[ids],
+            obstacle_velocity=bvel[ids],
+            obstacle_ids=ids.copy(),
+        )
+        for i, ids in enumerate(others)
+    ]
+
+
+def agent_info(
+    i: int,
+    percept: Percept,
+    state: WorldState,
+    bodies: np.ndarray,
+    bvel: np.ndarray,
+    others: np.ndarray,
+    static: dict[str, Any],
+    goal: np.ndarray | None,
+    reward_terms: dict[str, float],
+) -> dict[str, Any]:
+    """``info[agent]`` for robot ``i``. ``goal`` is the fixed target (match), or None to target
+    the estimated ball (gotoball). Every call returns new objects (users may keep them)."""
+    p = percept
+    # A never-seen ball is None rather than NaN: NaN != NaN would make identical infos compare
+    # unequal (and silently poison a planner's arithmetic).
+    ball = p.ball.copy() if math.isfinite(p.ball[0]) else None
+    target_src = goal if goal is not None else ball
+    target = None if target_src is None else target_src.copy()
+    robot = static.copy()
+    robot["limits"] = static["limits"].copy()
+    return {
+        "estimate": {
+            "pose": p.pose,
+            "velocity": p.velocity,
+            "ball": ball,
+            "ball_visible": bool(p.ball_visible),
+            "ball_age": float(p.ball_age),
+            "obstacles": p.obstacles,
+            "obstacle_velocity": p.obstacle_velocity,
+        },
+        "truth": {
+            "pose": state.robot_pose[i].copy(),
+            "velocity": state.robot_velocity[i].copy(),
+            "ball": state.ball_position.copy(),
+            "ball_velocity": state.ball_velocity.copy(),
+            "obstacles": bodies[others],
+            "obstacle_velocity": bvel[others],
+        },
+        "robot": robot,
+        "target": target,
+        "time": float(state.time),
+        "rewards": reward_terms,
+    }

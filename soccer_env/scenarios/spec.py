@@ -1,0 +1,229 @@
+"""Scenarios as data: who stands where, who is scripted, where the ball is, what perception.
+
+A :class:`Scenario` lists robots per team (a start pose or a spawn region, and a behaviour name
+with parameters or ``"external"`` for an agent the caller controls), humans (position or region,
+radius, behaviour), the ball (position or region), an optional perception override and time limit.
+Scenarios load from TOML (:func:`load_scenario`) or dicts (:func:`scenario_from_dict`); unknown keys
+are rejected with the closest valid name.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from soccer_env.config import unknown_key_error
+
+EXTERNAL = "external"
+TEAMS = ("blue", "red")
+
+
+def _tuple(name: str, value: Any, n: int) -> tuple[float, ...] | None:
+    if value is None:
+        return None
+    try:
+        out = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be {n} numbers, got {value!r}") from None
+    if len(out) != n or not all(math.isfinite(v) for v in out):
+        raise ValueError(f"{name} must be {n} finite numbers, got {value!r}")
+    return out
+
+
+def _region(name: str, value: Any) -> tuple[float, ...] | None:
+    """``(x_min, x_max, y_min, y_max)``, min <= max."""
+    out = _tuple(name, value, 4)
+    if out is not None and (out[0] > out[1] or out[2] > out[3]):
+        raise ValueError(f"{name} must be (x_min, x_max, y_min, y_max) with min <= max, got {out}")
+    return out
+
+
+def _placement(owner: str, fixed: str, fixed_value: Any, region_value: Any) -> None:
+    if (fixed_value is None) == (region_value is None):
+        raise ValueError(f"{owner}: give exactly one of {fixed!r} or 'region'")
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """One robot. Robots are named ``<team>_<k>`` in order of appearance within their team."""
+
+    team: str  # "blue" (attacks +x) | "red" (attacks -x)
+    pose: tuple[float, float, float] | None = None  # x (m), y (m), theta (rad)
+    region: tuple[float, float, float, float] | None = None  # x_min, x_max, y_min, y_max (m)
+    heading: float | None = None  # rad, with ``region``; None: uniformly random
+    behaviour: str = EXTERNAL  # "external" or a registered robot behaviour name
+    params: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.team not in TEAMS:
+            raise ValueError(f"robot.team must be one of {list(TEAMS)}, got {self.team!r}")
+        object.__setattr__(self, "pose", _tuple("robot.pose", self.pose, 3))
+        object.__setattr__(self, "region", _region("robot.region", self.region))
+        _placement("robot", "pose", self.pose, self.region)
+        if not isinstance(self.behaviour, str) or not self.behaviour:
+            raise ValueError(f"robot.behaviour must be a non-empty name, got {self.behaviour!r}")
+        if not isinstance(self.params, dict):
+            raise ValueError(f"robot.params must be a table/dict, got {self.params!r}")
+
+    @property
+    def external(self) -> bool:
+        return self.behaviour == EXTERNAL
+
+
+@dataclass(frozen=True)
+class HumanSpec:
+    """A referee, handler or static obstacle: a moving (or standing) disc."""
+
+    position: tuple[float, float] | None = None  # m
+    region: tuple[float, float, float, float] | None = None  # x_min, x_max, y_min, y_max (m)
+    radius: float = 0.25  # m
+    behaviour: str = "standing"  # a registered human behaviour name
+    params: dict[str, Any] = field(default_factory=dict)
+    active: bool = True  # False: starts off the pitch (its behaviour may bring it on)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "position", _tuple("human.position", self.position, 2))
+        object.__setattr__(self, "region", _region("human.region", self.region))
+        _placement("human", "position", self.position, self.region)
+        if not (isinstance(self.radius, (int, float)) and 0.05 <= self.radius <= 3.0):
+            raise ValueError(f"human.radius must be in [0.05, 3.0] m, got {self.radius!r}")
+        if not isinstance(self.behaviour, str) or not self.behaviour:
+            raise ValueError(f"human.behaviour must be a non-empty name, got {self.behaviour!r}")
+        if not isinstance(self.params, dict):
+            raise ValueError(f"human.params must be a table/dict, got {self.params!r}")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A named starting situation. ``perception`` (if not None) replaces the env's perception
+    config; ``time_limit`` (if not None) replaces the task's."""
+
+    name: str
+    robots: tuple[RobotSpec, ...]
+    humans: tuple[HumanSpec, ...] = ()
+    ball: tuple[float, float] | None = None  # m
+    ball_region: tuple[float, float, float, float] | None = None  # x_min, x_max, y_min, y_max
+    perception: Any = None
+    time_limit: float | None = None  # s
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise ValueError(f"scenario.name must be a non-empty string, got {self.name!r}")
+        robots = tuple(_build(RobotSpec, r, "robot") for r in self.robots)
+        humans = tuple(_build(HumanSpec, h, "human") for h in self.humans)
+        if not robots:
+            raise ValueError("scenario.robots must list at least one robot")
+        object.__setattr__(self, "robots", robots)
+        object.__setattr__(self, "humans", humans)
+        object.__setattr__(self, "ball", _tuple("scenario.ball", self.ball, 2))
+        object.__setattr__(self, "ball_region", _region("scenario.ball_region", self.ball_region))
+        if self.ball is None and self.ball_region is None:
+            object.__setattr__(self, "ball", (0.0, 0.0))
+        elif self.ball is not None and self.ball_region is not None:
+            raise ValueError("scenario: give at most one of 'ball' or 'ball_region'")
+        if self.time_limit is not None and not (
+            isinstance(self.time_limit, (int, float)) and 0 < self.time_limit <= 1e6
+        ):
+            raise ValueError(f"scenario.time_limit must be in (0, 1e6] s, got {self.time_limit!r}")
+
+    def robot_names(self) -> tuple[str, ...]:
+        counts = {t: 0 for t in TEAMS}
+        names = []
+        for r in self.robots:
+            names.append(f"{r.team}_{counts[r.team]}")
+            counts[r.team] += 1
+        return tuple(names)
+
+    def external_names(self) -> tuple[str, ...]:
+        return tuple(n for n, r in zip(self.robot_names(), self.robots, strict=True) if r.external)
+
+    def with_behaviours(self, behaviours: dict[str, tuple[str, dict[str, Any]]]) -> Scenario:
+        """A copy with some robots' behaviours replaced: ``{name: (behaviour, params)}``."""
+        robots = []
+        for name, r in zip(self.robot_names(), self.robots, strict=True):
+            if name in behaviours:
+                b, p = behaviours[name]
+                r = dataclasses.replace(r, behaviour=b, params=dict(p))
+            robots.append(r)
+        return dataclasses.replace(self, robots=tuple(robots))
+
+
+def _build(cls: type, value: Any, kind: str) -> Any:
+    if isinstance(value, cls):
+        return value
+    if not isinstance(value, dict):
+        raise ValueError(f"{kind} entry must be a table/dict, got {value!r}")
+    names = [f.name for f in dataclasses.fields(cls)]
+    for key in value:
+        if key not in names:
+            raise unknown_key_error(f"{kind} key", key, names)
+    return cls(**value)
+
+
+def scenario_from_dict(data: dict[str, Any]) -> Scenario:
+    """A :class:`Scenario` from plain data (as loaded from TOML)."""
+    names = [f.name for f in dataclasses.fields(Scenario)]
+    for key in data:
+        if key not in names:
+            raise unknown_key_error("scenario key", key, names)
+    return Scenario(
+        **{**data, "robots": tuple(data.get("robots", ())), "humans": tuple(data.get("humans", ()))}
+    )
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """A :class:`Scenario` from a TOML file (see ``soccer_env/scenarios/data`` for examples)."""
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        import tomli as tomllib  # type: ignore[no-redef]
+    with open(path, "rb") as fh:
+        return scenario_from_dict(tomllib.load(fh))
+
+
+def sample_start(
+    scenario: Scenario, rng: np.random.Generator, robot_radius: float, ball_radius: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Draw a start: robot poses ``(n_r, 3)``, human positions ``(n_h, 2)``, ball ``(2,)``.
+
+    Fixed placements are used as given; region placements are drawn uniformly, retrying (up to
+    100 times) to keep 5 cm clear of everything placed before them.
+    """
+    placed: list[tuple[float, float, float]] = []  # (x, y, r) of bodies placed so far
+    fixed_r = [(r.pose[0], r.pose[1], robot_radius) for r in scenario.robots if r.pose]
+    fixed_h = [(h.position[0], h.position[1], h.radius) for h in scenario.humans if h.position]
+    placed += fixed_r + fixed_h
+    if scenario.ball is not None:
+        placed.append((scenario.ball[0], scenario.ball[1], ball_radius))
+
+    def draw(region: tuple[float, ...], radius: float) -> tuple[float, float]:
+        x = y = 0.0
+        for _ in range(100):
+            x = float(rng.uniform(region[0], region[1]))
+            y = float(rng.uniform(region[2], region[3]))
+            if all(math.hypot(x - px, y - py) >= radius + pr + 0.05 for px, py, pr in placed):
+                break
+        placed.append((x, y, radius))
+        return x, y
+
+    ball = np.array(scenario.ball if scenario.ball is not None else (0.0, 0.0), dtype=float)
+    if scenario.ball_region is not None:
+        ball = np.array(draw(scenario.ball_region, ball_radius))
+    poses = np.zeros((len(scenario.robots), 3))
+    for i, r in enumerate(scenario.robots):
+        if r.pose is not None:
+            poses[i] = r.pose
+        else:
+            x, y = draw(r.region, robot_radius)
+            theta = r.heading if r.heading is not None else float(rng.uniform(-math.pi, math.pi))
+            poses[i] = (x, y, theta)
+    humans = np.zeros((len(scenario.humans), 2))
+    for j, h in enumerate(scenario.humans):
+        humans[j] = h.position if h.position is not None else draw(h.region, h.radius)
+    return poses, humans, ball

@@ -1,0 +1,449 @@
+"""The pymunk world: walled pitch with a run-off border, robots, humans, ball, kicks, collisions.
+
+Robots are dynamic discs (infinite moment, so contacts never spin them) driven every substep by
+the acceleration-limited body-frame command (:mod:`soccer_env.robot`) through a force-capped joint
+to a kinematic control body, so walls and people stop them at their surface. Humans are kinematic
+discs (they walk where their behaviour says; robots cannot push them); an inactive human is
+removed from the space. The ball is a dynamic disc slowed by rolling resistance. Collisions
+(robot vs robot, human or wall) are counted by :class:`soccer_env.collisions.ContactCounter`.
+
+The world pickles by snapshotting body states and rebuilding the space (collision callbacks are
+bound methods, never lambdas).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pymunk
+
+from soccer_env.collisions import BALL, HUMAN, ROBOT, WALL, ContactCounter
+from soccer_env.config import FieldConfig, PhysicsConfig, RobotConfig
+from soccer_env.robot import MotionLimits
+from soccer_env.state import WorldState
+
+# Hot-path accessors. pymunk's properties build a Vec2d and go through a typing mixin on every
+# access; its C bindings are ~3x cheaper. They take a handle (`body._body` for the bindings, the
+# Body itself for the public fallback) and return/accept anything with .x/.y or an (x, y) tuple.
+try:
+    from pymunk._chipmunk_cffi import lib as _cp
+
+    _get_pos, _get_vel = _cp.cpBodyGetPosition, _cp.cpBodyGetVelocity
+    _get_angle, _get_w = _cp.cpBodyGetAngle, _cp.cpBodyGetAngularVelocity
+    _set_vel, _set_w = _cp.cpBodySetVelocity, _cp.cpBodySetAngularVelocity
+
+    def _handle(body: pymunk.Body) -> Any:
+        return body._body
+
+except (ImportError, AttributeError):  # pragma: no cover - other pymunk builds
+    _get_pos, _get_vel = pymunk.Body.position.fget, pymunk.Body.velocity.fget
+    _get_angle, _get_w = pymunk.Body.angle.fget, pymunk.Body.angular_velocity.fget
+    _set_vel, _set_w = pymunk.Body.velocity.fset, pymunk.Body.angular_velocity.fset
+
+    def _handle(body: pymunk.Body) -> Any:
+        return body
+
+
+WALL_THICKNESS = 0.05  # m, segment radius
+DRIVE_ACCEL = 30.0  # m/s^2, force cap of the drive joint per kg: how hard a robot can push
+
+
+class World:
+    """Ground-truth simulation of one episode's bodies.
+
+    :param robot_teams: team ("blue"/"red") of each robot, in index order.
+    :param human_radius: radius of each human (m).
+    """
+
+    def __init__(
+        self,
+        field: FieldConfig,
+        robot: RobotConfig,
+        physics: PhysicsConfig,
+        robot_names: tuple[str, ...],
+        robot_teams: tuple[str, ...],
+        human_radius: np.ndarray,
+    ) -> None:
+        self.field_cfg = field
+        self.robot_cfg = robot
+        self.physics = physics
+        self.geometry = field.geometry
+        self.robot_names = tuple(robot_names)
+        self.robot_teams = tuple(robot_teams)
+        self.n_robots = len(robot_names)
+        self.human_radius = np.asarray(human_radius, dtype=float).reshape(-1)
+        self.n_humans = self.human_radius.shape[0]
+        self.limits = MotionLimits.from_config(robot)
+        self.dt = 1.0 / physics.physics_hz
+        self.substeps = physics.substeps
+        self._build()
+
+    # -- construction -------------------------------------------------------------------------
+
+    def _build(self) -> None:
+        self.space = space = pymunk.Space()
+        space.gravity = (0.0, 0.0)
+        space.iterations = 10
+        # pymunk's default slop (0.1) is meant for pixels; in metres it lets robots sink 10 cm.
+        space.collision_slop = 0.005
+        hx = self.field_cfg.length / 2 + self.field_cfg.border
+        hy = self.field_cfg.width / 2 + self.field_cfg.border
+        corners = [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)]
+        self.walls = []
+        for a, b in zip(corners, corners[1:] + corners[:1], strict=True):
+            seg = pymunk.Segment(space.static_body, a, b, WALL_THICKNESS)
+            seg.collision_type = WALL
+            seg.elasticity = 0.5
+            seg.friction = 0.0
+            self.walls.append(seg)
+        space.add(*self.walls)
+
+        r = self.robot_cfg.radius
+        self.robot_bodies: list[pymunk.Body] = []
+        self.control_bodies: list[pymunk.Body] = []
+        self._shape_robot: dict[pymunk.Shape, int] = {}
+        for i in range(self.n_robots):
+            body = pymunk.Body(self.robot_cfg.mass, math.inf)
+            shape = pymunk.Circle(body, r)
+            shape.collision_type = ROBOT
+            shape.elasticity = 0.0
+            shape.friction = 0.2
+            # Velocity control through a joint to a kinematic "control body": the joint is solved
+            # together with the contacts, so a robot driven into a wall or a person stops at its
+            # surface. Overwriting body.velocity instead would be undone only after pymunk has
+            # already integrated positions, letting robots sink a few centimetres per substep.
+            control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+            joint = pymunk.PivotJoint(control, body, (0.0, 0.0), (0.0, 0.0))
+            joint.max_bias = 0.0  # velocity constraint only: no positional spring
+            joint.max_force = self.robot_cfg.mass * DRIVE_ACCEL
+            joint.collide_bodies = False
+            space.add(body, shape, control, joint)
+            self.robot_bodies.append(body)
+            self.control_bodies.append(control)
+            self._shape_robot[shape] = i
+
+        self.human_bodies: list[pymunk.Body] = []
+        self.human_shapes: list[pymunk.Circle] = []
+        self._shape_human: dict[pymunk.Shape, int] = {}
+        for j in range(self.n_humans):
+            body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+            shape = pymunk.Circle(body, float(self.human_radius[j]))
+            shape.collision_type = HUMAN
+            shape.elasticity = 0.0
+            shape.friction = 0.2
+            space.add(body, shape)
+            self.human_bodies.append(body)
+            self.human_shapes.append(shape)
+            self._shape_human[shape] = j
+        self.human_active = np.ones(self.n_humans, dtype=bool)
+
+        p = self.physics
+        moment = pymunk.moment_for_circle(p.ball_mass, 0.0, p.ball_radius)
+        self.ball_body = pymunk.Body(p.ball_mass, moment)
+        self.ball_shape = pymunk.Circle(self.ball_body, p.ball_radius)
+        self.ball_shape.collision_type = BALL
+        self.ball_shape.elasticity = p.ball_elasticity
+        self.ball_shape.friction = 0.0
+        space.add(self.ball_body, self.ball_shape)
+
+        self.contacts = ContactCounter(self.n_robots, {**self._shape_robot, **self._shape_human})
+        self.contacts.attach(space)
+        self._robot_handles = [_handle(b) for b in self.robot_bodies]
+        self._control_handles = [_handle(b) for b in self.control_bodies]
+        self._human_handles = [_handle(b) for b in self.human_bodies]
+        # Lists of [vx, vy, omega] per robot (body frame): scalar code in the substep loop.
+        self.v_body: list[list[float]] = [[0.0, 0.0, 0.0] for _ in range(self.n_robots)]
+        self.command: list[list[float]] = [[0.0, 0.0, 0.0] for _ in range(self.n_robots)]
+        self._v_min = self.limits.v_min.tolist()
+        self._v_max = self.limits.v_max.tolist()
+        self._angles: list[float] = [0.0] * self.n_robots
+        self.last_kick = np.full(self.n_robots, -math.inf)
+        self.time = 0.0
+        # Constant per episode, shared by every snapshot, so made read-only.
+        self._robot_radius = np.full(self.n_robots, self.robot_cfg.radius)
+        self._robot_radius.setflags(write=False)
+        self._human_radius = self.human_radius.copy()
+        self._human_radius.setflags(write=False)
+        self._body_radius = np.concatenate([self._robot_radius, self._human_radius])
+
+    @property
+    def collisions(self) -> np.ndarray:
+        """Contact-begins so far, ``(n_robots, 3)``: columns robot, human, wall."""
+        return self.contacts.counts
+
+    # -- episode control ----------------------------------------------------------------------
+
+    def reset(
+        self,
+        robot_pose: np.ndarray,
+        human_position: np.ndarray,
+        ball_position: np.ndarray,
+        human_active: np.ndarray | None = None,
+    ) -> None:
+        """Place every body at rest on a freshly built space; clears collision counts and time."""
+        self._build()
+        for body, pose in zip(self.robot_bodies, np.asarray(robot_pose, float), strict=True):
+            body.position = (float(pose[0]), float(pose[1]))
+            body.angle = float(pose[2])
+        self._angles = [b.angle for b in self.robot_bodies]
+        for body, pos in zip(self.human_bodies, np.asarray(human_position, float), strict=True):
+            body.position = (float(pos[0]), float(pos[1]))
+        self.ball_body.position = tuple(float(v) for v in ball_position)
+        self.space.reindex_static()
+        if human_active is not None:
+            for j, act in enumerate(np.asarray(human_active, bool)):
+                self.set_human_active(j, bool(act))
+
+    def set_human_active(self, j: int, active: bool) -> None:
+        if active == self.human_active[j]:
+            return
+        body, shape = self.human_bodies[j], self.human_shapes[j]
+        if active:
+            self.space.add(body, shape)
+        else:
+            self.space.remove(body, shape)
+        self.human_active[j] = active
+
+    def command_humans(
+        self,
+        velocity: np.ndarray,
+        active: np.ndarray | None = None,
+        teleport: list[np.ndarray | None] | None = None,
+    ) -> None:
+        """Velocities (n_h, 2) for the coming control step; optional activity and teleports."""
+        current = self.human_active.tolist()
+        for j, body in enumerate(self.human_bodies):
+            if active is not None and bool(active[j]) != current[j]:
+                self.set_human_active(j, bool(active[j]))
+            if teleport is not None and teleport[j] is not None:
+                body.position = (float(teleport[j][0]), float(teleport[j][1]))
+                if self.human_active[j]:
+                    self.space.reindex_shapes_for_body(body)
+            _set_vel(_handle(body), (float(velocity[j][0]), float(velocity[j][1])))
+
+    def command_robots(self, command: np.ndarray | list[list[float]]) -> None:
+        """Body-frame (vx, vy, omega[, ...]) commands (n, >=3); clipped to the speed limits."""
+        (lx, ly, lw), (hx, hy, hw) = self._v_min, self._v_max
+        cmd = []
+        for c in command:
+            vx, vy, w = float(c[0]), float(c[1]), float(c[2])
+            cmd.append(
+                [
+                    lx if vx < lx else (hx if vx > hx else vx),
+                    ly if vy < ly else (hy if vy > hy else vy),
+                    lw if w < lw else (hw if w > hw else w),
+                ]
+            )
+        if len(cmd) != self.n_robots:
+            raise ValueError(
+                f"command must have one row per robot ({self.n_robots}), got {len(cmd)}"
+            )
+        self.command = cmd
+        # Start the rate limiter from the robots' actual motion, so a robot stopped by a contact
+        # accelerates again from rest instead of resuming an unphysical commanded velocity.
+        vb = []
+        angles = []
+        for h in self._robot_handles:
+            th = _get_angle(h)
+            co, si = math.cos(th), math.sin(th)
+            v = _get_vel(h)
+            vb.append([co * v.x + si * v.y, -si * v.x + co * v.y, _get_w(h)])
+            angles.append(th)
+        self.v_body = vb
+        self._angles = angles
+
+    def kick(self, index: int) -> bool:
+        """Kick for robot ``index`` if the ball is in reach in front of it; returns whether."""
+        cfg = self.robot_cfg
+        if self.time - self.last_kick[index] < cfg.kick_cooldown:
+            return False
+        body = self.robot_bodies[index]
+        bx, by = self.ball_body.position
+        rx, ry = body.position
+        dx, dy = bx - rx, by - ry
+        gap = math.hypot(dx, dy) - cfg.radius - self.physics.ball_radius
+        bearing = (math.atan2(dy, dx) - body.angle + math.pi) % (2 * math.pi) - math.pi
+        if gap > cfg.kick_reach or abs(bearing) > cfg.kick_cone:
+            return False
+        c, s = math.cos(body.angle), math.sin(body.angle)
+        self.ball_body.velocity = (c * cfg.kick_speed, s * cfg.kick_speed)
+        self.last_kick[index] = self.time
+        return True
+
+    def step(self) -> None:
+        """One control step: ``substeps`` physics steps at ``physics_hz``.
+
+        The per-robot rate limiter is written with scalars: with a handful of robots, numpy's
+        per-call overhead would dominate (:func:`soccer_env.robot.limit_acceleration` is the
+        vectorised reference the tests compare against)."""
+        dt = self.dt
+        robots = self._robot_handles
+        ball = _handle(self.ball_body)
+        decel = self.physics.ball_rolling_decel
+        damping = self.physics.ball_damping
+        sx, sy, sw = (self.limits.a_max * dt).tolist()
+        cmd = self.command
+        vb = self.v_body
+        cos, sin = math.cos, math.sin
+        step = self.space.step
+        set_vel, set_w, get_vel = _set_vel, _set_w, _get_vel
+        # Headings integrate exactly as pymunk does (a += w dt; an infinite moment means contacts
+        # never change w), so they are tracked here instead of read back every substep.
+        angles = self._angles
+        controls = self._control_handles
+        contacts = self.contacts
+        for _ in range(self.substeps):
+            for k, (b, ctl, v, c) in enumerate(zip(robots, controls, vb, cmd, strict=True)):
+                d = c[0] - v[0]
+                v[0] += sx if d > sx else (-sx if d < -sx else d)
+                d = c[1] - v[1]
+                v[1] += sy if d > sy else (-sy if d < -sy else d)
+                d = c[2] - v[2]
+                v[2] += sw if d > sw else (-sw if d < -sw else d)
+                th = angles[k]
+                co, si = cos(th), sin(th)
+                set_vel(ctl, (co * v[0] - si * v[1], si * v[0] + co * v[1]))
+                set_w(b, v[2])
+                angles[k] = th + v[2] * dt
+            bv = get_vel(ball)
+            vx, vy = bv.x, bv.y
+            speed = math.hypot(vx, vy)
+            if speed > 1e-9:
+                new = max(0.0, speed - (decel + damping * speed) * dt)
+                f = new / speed
+                set_vel(ball, (vx * f, vy * f))
+            step(dt)
+            self.time += dt
+            contacts.time = self.time
+
+    # -- ball rules ---------------------------------------------------------------------------
+
+    def ball_event(self) -> str | None:
+        """``"blue"``/``"red"`` when that team scored, ``"out"`` when the ball fully crossed a line
+        elsewhere, else None."""
+        x, y = self.ball_body.position
+        rb = self.physics.ball_radius
+        hl, hw = self.geometry.half_length, self.geometry.half_width
+        if abs(x) > hl + rb:
+            if abs(y) < self.geometry.goal_width / 2:
+                return "blue" if x > 0 else "red"
+            return "out"
+        if abs(y) > hw + rb:
+            return "out"
+        return None
+
+    def place_ball(self, position: np.ndarray) -> None:
+        self.ball_body.position = (float(position[0]), float(position[1]))
+        self.ball_body.velocity = (0.0, 0.0)
+        self.ball_body.angular_velocity = 0.0
+
+    def drop_ball_in(self, margin: float = 0.3) -> None:
+        """Put an out-of-play ball back on the pitch at the nearest point ``margin`` inside."""
+        x, y = self.ball_body.position
+        hl, hw = self.geometry.half_length - margin, self.geometry.half_width - margin
+        self.place_ball(np.array([min(max(x, -hl), hl), min(max(y, -hw), hw)]))
+
+    # -- snapshots ----------------------------------------------------------------------------
+
+    def state(self) -> WorldState:
+        """A fresh ground-truth snapshot (new arrays, safe to keep)."""
+        return self.snapshot()[0]
+
+    def snapshot(self) -> tuple[WorldState, np.ndarray, np.ndarray, np.ndarray]:
+        """The state plus what :meth:`WorldState.bodies`, :meth:`WorldState.body_velocities` and
+        :meth:`WorldState.body_active` would compute, built in one pass (hot path)."""
+        nr, nh = self.n_robots, self.n_humans
+        flat: list[float] = []
+        two_pi, pi = 2.0 * math.pi, math.pi
+        for h in self._robot_handles:
+            p, v = _get_pos(h), _get_vel(h)
+            flat += (p.x, p.y, (_get_angle(h) + pi) % two_pi - pi, v.x, v.y, _get_w(h))
+        for h in self._human_handles:
+            p, v = _get_pos(h), _get_vel(h)
+            flat += (p.x, p.y, 0.0, v.x, v.y, 0.0)
+        ball = _handle(self.ball_body)
+        bp, bv = _get_pos(ball), _get_vel(ball)
+        flat += (bp.x, bp.y, bv.x, bv.y)
+        arr = np.array(flat)
+        rows = arr[: 6 * (nr + nh)].reshape(nr + nh, 6)
+        active = self.human_active.copy()
+        if not active.all():
+            rows[nr:][~active, 3:5] = 0.0
+        ball = arr[6 * (nr + nh) :]
+        state = WorldState(
+            time=self.time,
+            robot_names=self.robot_names,
+            robot_team=self.robot_teams,
+            robot_pose=rows[:nr, :3],
+            robot_velocity=rows[:nr, 3:],
+            robot_radius=self._robot_radius,
+            human_position=rows[nr:, :2],
+            human_velocity=rows[nr:, 3:5],
+            human_radius=self._human_radius,
+            human_active=active,
+            ball_position=ball[:2],
+            ball_velocity=ball[2:],
+            field=self.geometry,
+        )
+        bodies = np.empty((nr + nh, 3))
+        bodies[:, :2] = rows[:, :2]
+        bodies[:, 2] = self._body_radius
+        body_active = np.ones(nr + nh, dtype=bool)
+        body_active[nr:] = active
+        return state, bodies, rows[:, 3:5].copy(), body_active
+
+    def __getstate__(self) -> dict[str, Any]:
+        d = self.__dict__.copy()
+        snap = {
+            "robots": [
+                (tuple(b.position), b.angle, tuple(b.velocity), b.angular_velocity)
+                for b in self.robot_bodies
+            ],
+            "humans": [(tuple(b.position), tuple(b.velocity)) for b in self.human_bodies],
+            "ball": (tuple(self.ball_body.position), tuple(self.ball_body.velocity)),
+            "contacts": self.contacts.snapshot(),
+        }
+        for key in (
+            "contacts",
+            "space",
+            "walls",
+            "robot_bodies",
+            "control_bodies",
+            "_shape_robot",
+            "human_bodies",
+            "human_shapes",
+            "ball_body",
+            "ball_shape",
+            "_shape_human",
+            "_robot_handles",
+            "_control_handles",
+            "_human_handles",
+        ):
+            d.pop(key, None)
+        d["_snapshot"] = snap
+        return d
+
+    def __setstate__(self, d: dict[str, Any]) -> None:
+        snap = d.pop("_snapshot")
+        names = (
+            "v_body",
+            "command",
+            "last_kick",
+            "time",
+            "human_active",
+            "_angles",
+        )
+        keep = {k: d[k] for k in names}
+        self.__dict__.update(d)
+        self._build()
+        for body, (pos, ang, vel, w) in zip(self.robot_bodies, snap["robots"], strict=True):
+            body.position, body.angle, body.velocity, body.angular_velocity = pos, ang, vel, w
+        for body, (pos, vel) in zip(self.human_bodies, snap["humans"], strict=True):
+            body.position, body.velocity = pos, vel
+        self.ball_body.position, self.ball_body.velocity = snap["ball"]
+        for j, act in enumerate(keep.pop("human_active")):
+            self.set_human_active(j, bool(act))
+        self.__dict__.update(keep)
+        self.contacts.restore(snap["contacts"], self.time)
