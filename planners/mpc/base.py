@@ -49,6 +49,10 @@ def unwrap_reference(x0: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
 class CfMPCBase:
     """Common part of :class:`LinearMPC` and :class:`NonlinearMPC`; not used directly."""
 
+    # True: OSQP is set up on the wide P pattern of QPLayout._hessian_pattern (the NMPC writes
+    # its Lagrangian Hessian there); False: on the plain block-diagonal cost Hessian.
+    _updates_hessian = False
+
     def __init__(self, config: MPCConfig | None = None) -> None:
         cfg = MPCConfig() if config is None else config
         if not isinstance(cfg, MPCConfig):
@@ -81,8 +85,10 @@ class CfMPCBase:
         cfg, lay = self.config, self._lay
         a_data, lower, upper = self._setup_data
         self._solver = osqp.OSQP()
+        # A copy: OSQP's wrapper keeps the matrix and aliases its data to later updates.
+        p_triu = (lay.p_wide if self._updates_hessian else lay.p_triu).copy()
         self._solver.setup(
-            lay.p_triu,
+            p_triu,
             np.zeros(lay.n_var),
             lay.a_matrix(a_data.copy()),
             lower,
@@ -95,6 +101,7 @@ class CfMPCBase:
             check_termination=cfg.osqp_check_termination,
             warm_starting=cfg.warm_start,
         )
+        self._osqp_inf = float(self._solver.constant("OSQP_INFTY"))
 
     def reset(self) -> None:
         """Forget the previous solution (warm start, fallback, OSQP's internal state)."""
@@ -171,14 +178,45 @@ class CfMPCBase:
         out[lay.iu : lay.id] = np.concatenate((us[1:], us[-1:])).ravel()
         return out
 
+    def _qp_update(
+        self,
+        q: np.ndarray | None = None,
+        lower: np.ndarray | None = None,
+        upper: np.ndarray | None = None,
+        px: np.ndarray | None = None,
+        ax: np.ndarray | None = None,
+    ) -> None:
+        """``OSQP.update`` without its per-call Python bookkeeping (it keeps copies of the
+        data for its derivative feature, unused here) when the compiled solver object is
+        reachable; the public ``update`` otherwise. Same data, same result."""
+        ext = getattr(self._solver, "_solver", None)
+        if ext is None or not hasattr(ext, "update_data_vec"):
+            kw = {"q": q, "l": lower, "u": upper, "Px": px, "Ax": ax}
+            self._solver.update(**{k: v for k, v in kw.items() if v is not None})
+            return
+        if lower is not None:
+            lower = np.maximum(lower, -self._osqp_inf)
+        if upper is not None:
+            upper = np.minimum(upper, self._osqp_inf)
+        if q is not None or lower is not None or upper is not None:
+            ext.update_data_vec(q=q, l=lower, u=upper)
+        if px is not None or ax is not None:
+            ext.update_data_mat(P_x=px, P_i=None, A_x=ax, A_i=None)
+
     def _qp_solve(self) -> tuple[np.ndarray | None, int, np.ndarray | None, bool]:
         """Solve the current QP: (z or None on failure, OSQP iterations, duals, inaccurate)."""
-        res = self._solver.solve(raise_error=False)
-        status = res.info.status_val
-        if status not in _OK or not np.all(np.isfinite(res.x)):
-            return None, int(res.info.iter), None, False
+        ext = getattr(self._solver, "_solver", None)
+        if ext is None or not hasattr(ext, "solution"):
+            res = self._solver.solve(raise_error=False)
+            info, x, y = res.info, res.x, res.y
+        else:  # the compiled solver directly: the public solve() only adds a result wrapper
+            ext.solve()
+            info, x, y = ext.info, ext.solution.x, ext.solution.y
+        status = info.status_val
+        if status not in _OK or not np.all(np.isfinite(x)):
+            return None, int(info.iter), None, False
         inaccurate = status == osqp.SolverStatus.OSQP_SOLVED_INACCURATE
-        return np.array(res.x), int(res.info.iter), np.array(res.y), inaccurate
+        return np.array(x), int(info.iter), np.array(y), inaccurate
 
     def _fallback(
         self, x0: np.ndarray, xr: np.ndarray, k: int, iterations: int, t0: float

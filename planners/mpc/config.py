@@ -61,7 +61,13 @@ class MPCConfig:
     # ADMM iterations on these small QPs)
     # NMPC only: SQP on OSQP.
     sqp_max_iter: int = 30  # SQP iterations per solve (full mode)
-    sqp_tol: float = 1.0e-3  # stop when max |full SQP step| (m, rad, m/s, slack) is below this
+    sqp_tol: float = 1.0e-3  # also stop when max |full SQP step| (m, rad, m/s, slack) <= this
+    sqp_kkt_tol: float = 2.0e-4  # stop when the NLP's KKT residual <= this: max of primal
+    # infeasibility (m, rad, m^2), stationarity |grad J + grad g' y|_inf (cost per unit) and
+    # complementarity (NonlinearMPC docstring). 2e-4 lands within ~1e-5 relative cost of the
+    # exact optimum on the benchmark ticks.
+    sqp_exact_hessian: bool = True  # QP Hessian = convexified Lagrangian Hessian (constraint
+    # curvature from the QP multipliers); False: Gauss-Newton (cost Hessian only)
     real_time: bool = False  # NMPC real-time iteration: one SQP step from the shifted warm start
     _Q: np.ndarray = field(init=False, repr=False, compare=False)
     _R: np.ndarray = field(init=False, repr=False, compare=False)
@@ -71,7 +77,7 @@ class MPCConfig:
             raise ValueError(f"horizon must be an integer >= 1, got {self.horizon!r}")
         if self.horizon < 1:
             raise ValueError(f"horizon must be an integer >= 1, got {self.horizon}")
-        for name in ("dt", "rho", "osqp_eps_abs", "osqp_eps_rel", "sqp_tol"):
+        for name in ("dt", "rho", "osqp_eps_abs", "osqp_eps_rel", "sqp_tol", "sqp_kkt_tol"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
@@ -105,7 +111,8 @@ class MPCConfig:
 class MPCStatus(str, Enum):
     """Outcome of one solve. Only ``FAILED`` means the returned inputs are a fallback."""
 
-    SOLVED = "solved"  # LMPC: OSQP solved; NMPC: SQP step below sqp_tol (real-time: QP solved)
+    SOLVED = "solved"  # LMPC: OSQP solved; NMPC: KKT residual <= sqp_kkt_tol or SQP step <=
+    # sqp_tol (real-time: QP solved)
     INACCURATE = "solved_inaccurate"  # OSQP reported an inaccurate solution; used as is
     MAX_ITER = "max_iterations"  # NMPC: SQP iteration limit reached; last iterate returned
     FAILED = "failed"  # QP failed: fallback (shifted previous solution, else stop)

@@ -42,8 +42,9 @@ class QPLayout:
         # Cost: 0.5 z'Pz + q'z with P = 2 blkdiag(Q.., R.., rho I).
         blocks = [2.0 * q] * n + [2.0 * r] * n + [2.0 * rho * np.eye(m)]
         self.p_full = sp.block_diag(blocks, format="csc")
-        self.p_triu = sp.triu(self.p_full, format="csc")
+        self.p_triu = sp.triu(self.p_full, format="csc")  # the LMPC's (P never changes)
         self.p_dense = self.p_full.toarray()
+        self._hessian_pattern(n, m, q, r, rho)
 
         rows: list[np.ndarray] = []
         cols: list[np.ndarray] = []
@@ -99,11 +100,65 @@ class QPLayout:
         pos[tagged.data.astype(np.intp) - 1] = np.arange(nnz)
         self.a_indices = tagged.indices.copy()
         self.a_indptr = tagged.indptr.copy()
+        # Column of each CSC entry, for A z and A'y by bincount (no sparse-matrix objects).
+        self.a_cols = np.repeat(np.arange(self.n_var), np.diff(self.a_indptr))
         self.a_template = np.empty(nnz)
         self.a_template[pos] = v_all
         self.pos_a02, self.pos_a12 = pos[e_a02], pos[e_a12]
         self.pos_b = pos[e_b]
         self.pos_ox, self.pos_oy, self.pos_od = pos[e_ox], pos[e_oy], pos[e_od]
+
+    def _hessian_pattern(self, n: int, m: int, q: np.ndarray, r: np.ndarray, rho: float) -> None:
+        """Upper triangle of P on a pattern wide enough for the SQP's Lagrangian Hessian.
+
+        The NMPC adds the curvature of dynamics row k (in ``theta_k`` and ``u_k``) and of the
+        collision rows (in ``x_k``, ``y_k``). Its Hessian is handled as N blocks of 6x6 over
+        ``var6[k]``: ``(X_k, u_k)`` for k = 1..N-1 (full blocks in the pattern) and, last,
+        ``(X_N, u_0)``, whose two 3x3 diagonal blocks only are in the pattern (they never
+        couple). With the slack diagonal that is all of P, stored with explicit zeros
+        (``p_wide``, data ``p_base`` = the values of ``2 blkdiag(Q.., R.., rho I)``).
+
+        ``p_src``/``p_dst``: P data ``[p_dst] = blocks.reshape(-1)[p_src]`` for blocks (N, 6, 6).
+        """
+        self.block6 = np.zeros((6, 6))
+        self.block6[:3, :3], self.block6[3:, 3:] = 2.0 * q, 2.0 * r
+        k = np.arange(1, n + 1)
+        xk = self.ix + 3 * (k[:, None] - 1) + np.arange(3)
+        uk = self.iu + 3 * (k[:, None] % n) + np.arange(3)  # u_1..u_{N-1}, then u_0
+        self.var6 = np.concatenate([xk, uk], axis=1)  # (N, 6)
+        i6, j6 = np.triu_indices(6)
+        keep = np.ones((n, i6.size), dtype=bool)
+        keep[-1] = (i6 < 3) == (j6 < 3)  # (X_N, u_0): no cross entries
+        src = (np.arange(n)[:, None] * 36 + i6 * 6 + j6)[keep]
+        r_blk = self.var6[:, i6][keep]
+        c_blk = self.var6[:, j6][keep]
+        r_all = np.concatenate((r_blk, self.id + np.arange(m)))
+        c_all = np.concatenate((c_blk, self.id + np.arange(m)))
+        v_all = np.concatenate((np.tile(self.block6.ravel(), n)[src], np.full(m, 2.0 * rho)))
+        nnz = r_all.size
+        tagged = sp.csc_matrix(
+            (np.arange(1, nnz + 1, dtype=float), (r_all, c_all)), shape=(self.n_var, self.n_var)
+        )
+        if tagged.nnz != nnz:
+            raise AssertionError("duplicate entries in the Hessian pattern")
+        pos = np.empty(nnz, dtype=np.intp)
+        pos[tagged.data.astype(np.intp) - 1] = np.arange(nnz)
+        self.p_base = np.empty(nnz)
+        self.p_base[pos] = v_all
+        self.p_wide = sp.csc_matrix(
+            (self.p_base.copy(), tagged.indices.copy(), tagged.indptr.copy()),
+            shape=(self.n_var, self.n_var),
+        )
+        self.p_src, self.p_dst = src, pos[: src.size]
+        # P data positions of the curvature entries (0,0) (1,1) (2,2) (2,3) (2,4) of blocks
+        # 1..N-1, and (0,0) (1,1) of the last block (X_N, u_0), which has no dynamics term.
+        where = np.full(n * 36, -1, dtype=np.intp)
+        where[src] = self.p_dst
+        flat = np.arange(n)[:, None] * 36 + np.array([0, 7, 14, 15, 16])
+        self.p_curv = where[flat[:-1]].ravel()
+        self.p_curv_last = where[flat[-1, :2]]
+        if np.any(self.p_curv < 0) or np.any(self.p_curv_last < 0):
+            raise AssertionError("curvature entry missing from the Hessian pattern")
 
     def a_matrix(self, data: np.ndarray) -> sp.csc_matrix:
         return sp.csc_matrix((data, self.a_indices, self.a_indptr), shape=(self.n_con, self.n_var))

@@ -11,7 +11,11 @@ previous solution shifted by one step:
 * NMPC, ours: :class:`planners.mpc.NonlinearMPC` (SQP on OSQP, to ``sqp_tol``) and its real-time
   mode (one SQP iteration).
 * NMPC, CasADi + IPOPT: ``nlpsol`` built once with parameters, solved per tick from the shifted
-  previous IPOPT solution.
+  previous IPOPT solution, primal and dual (``warm_start_init_point``, small ``mu_init``), to
+  ``tol = constr_viol_tol = dual_inf_tol = compl_inf_tol = sqp_kkt_tol``: the same tolerance
+  class as our SQP's KKT test (IPOPT lands ~5e-5 relative from the exact optimum there, our
+  SQP ~1e-6). The speed-ups are against this row; IPOPT with its defaults (tol 1e-8, primal
+  warm start only) is printed below it for reference.
 
 Times include each route's per-tick Python work (linearisation, parameter values). Medians in ms.
 """
@@ -29,6 +33,8 @@ from planners.mpc.base import unwrap_reference
 
 PAPER_LMPC = {5: 0.65, 10: 0.88, 15: 1.1, 20: 1.4}  # ms, Table II (Gurobi)
 PAPER_NMPC = {5: 4.2, 10: 15.8, 15: 40.6, 20: 84.6}  # ms, Table II (SNOPT)
+IPOPT_ROW = "NMPC CasADi+IPOPT"  # tol = sqp_kkt_tol, primal + dual warm start
+IPOPT_DEFAULT_ROW = "  IPOPT defaults (1e-8)"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -37,6 +43,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--repeats", type=int, default=3, help="passes over the recorded ticks")
     parser.add_argument("--cvxpy-solver", choices=["OSQP", "CLARABEL"], default="OSQP")
     parser.add_argument("--no-ipopt", action="store_true", help="skip the CasADi + IPOPT route")
+    parser.add_argument(
+        "--clock",
+        choices=["wall", "cpu"],
+        default="wall",
+        help="wall: perf_counter; cpu: the calling thread's CPU time, steadier on a shared "
+        "machine but blind to work on other threads",
+    )
 
 
 def scenario(n: int, ticks: int, cfg: MPCConfig) -> list[tuple[np.ndarray, ...]]:
@@ -58,12 +71,15 @@ def scenario(n: int, ticks: int, cfg: MPCConfig) -> list[tuple[np.ndarray, ...]]
     return problems
 
 
-def time_ours(mpc, problems) -> tuple[np.ndarray, np.ndarray]:
+_CLOCK = {"wall": time.perf_counter, "cpu": time.thread_time}
+
+
+def time_ours(mpc, problems, clock=time.perf_counter) -> tuple[np.ndarray, np.ndarray]:
     times, costs = [], []
     for p in problems:
-        t0 = time.perf_counter()
+        t0 = clock()
         sol = mpc.solve(*p)
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
         costs.append(sol.cost)
     return np.array(times), np.array(costs)
 
@@ -133,7 +149,9 @@ class CvxpyLMPC:
 class IpoptNMPC:
     """The NMPC NLP with CasADi ``nlpsol`` (IPOPT), built once with the data as parameters."""
 
-    def __init__(self, cfg: MPCConfig, n_obs: int) -> None:
+    def __init__(
+        self, cfg: MPCConfig, n_obs: int, tol: float | None = None, warm_duals: bool = False
+    ) -> None:
         import casadi as ca
 
         n, dt = cfg.horizon, cfg.dt
@@ -165,11 +183,19 @@ class IpoptNMPC:
                 )
             f += cfg.rho * dl[j] ** 2
         self.n_eq = 3 * n
+        opts: dict = {"print_level": 0, "sb": "yes"}
+        if tol is not None:
+            # Same tolerance class as our SQP's KKT test: IPOPT's scaled NLP error and its
+            # unscaled infeasibility / stationarity / complementarity limits.
+            opts.update(tol=tol, constr_viol_tol=tol, dual_inf_tol=tol, compl_inf_tol=tol)
+        if warm_duals:
+            opts.update(warm_start_init_point="yes", mu_init=1e-4)
+        self.warm_duals = warm_duals
         self.solver = ca.nlpsol(
             "nmpc",
             "ipopt",
             {"x": w, "p": p, "f": f, "g": ca.vertcat(*g)},
-            {"print_time": False, "ipopt": {"print_level": 0, "sb": "yes"}},
+            {"print_time": False, "ipopt": opts},
         )
         self.lbg = np.concatenate((np.zeros(3 * n), np.zeros(n * n_obs)))
         self.ubg = np.concatenate((np.zeros(3 * n), np.full(n * n_obs, np.inf)))
@@ -178,6 +204,7 @@ class IpoptNMPC:
             (np.full(3 * n, np.inf), np.tile(cfg.u_max, n), np.full(n_obs, np.inf))
         )
         self.prev_u: np.ndarray | None = None
+        self.prev_lam: tuple[np.ndarray, np.ndarray] | None = None
 
     def solve(self, x0, x_ref, u_ref, obstacles) -> float:
         cfg, n = self.cfg, self.cfg.horizon
@@ -190,47 +217,73 @@ class IpoptNMPC:
         d2 = ((xi[1:, None, :2] - obstacles[None, :, :2]) ** 2).sum(axis=2).min(axis=0)
         w0 = np.concatenate((xi[1:].ravel(), u0.ravel(), np.maximum(obstacles[:, 2] ** 2 - d2, 0)))
         p = np.concatenate((x0, xr[1:].ravel(), obstacles.ravel()))
-        res = self.solver(x0=w0, p=p, lbg=self.lbg, ubg=self.ubg, lbx=self.lbw, ubx=self.ubw)
+        kw = {}
+        if self.warm_duals and self.prev_lam is not None:
+            kw = {"lam_x0": self.prev_lam[0], "lam_g0": self.prev_lam[1]}
+        res = self.solver(x0=w0, p=p, lbg=self.lbg, ubg=self.ubg, lbx=self.lbw, ubx=self.ubw, **kw)
         self.prev_u = np.array(res["x"]).ravel()[3 * n : 6 * n].reshape(n, 3)
+        if self.warm_duals:
+            self.prev_lam = (self._shift(res["lam_x"], 0), self._shift(res["lam_g"], 1))
         return float(res["f"])
 
+    def _shift(self, lam, which: int) -> np.ndarray:
+        """Multipliers advanced one step, like the primal warm start (last stage repeated)."""
+        n, k = self.cfg.horizon, self.n_obs
+        v = np.array(lam).ravel()
+        out = v.copy()
+        if which == 0:  # bounds on w = X (3N) | u (3N) | delta
+            blocks = [(0, 3), (3 * n, 3)]
+        else:  # g = dynamics (3N) | collision (N per obstacle)
+            blocks = [(0, 3)] + [(3 * n + j * n, 1) for j in range(k)]
+        for start, width in blocks:
+            seg = v[start : start + n * width].reshape(n, width)
+            out[start : start + (n - 1) * width] = seg[1:].ravel()
+        return out
 
-def _time_route(route, problems) -> tuple[np.ndarray, np.ndarray]:
+
+def _time_route(route, problems, clock=time.perf_counter) -> tuple[np.ndarray, np.ndarray]:
     times, costs = [], []
     for p in problems:
-        t0 = time.perf_counter()
+        t0 = clock()
         costs.append(route.solve(*p))
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return np.array(times), np.array(costs)
 
 
 def run(args: argparse.Namespace) -> None:
+    clock = _CLOCK[args.clock]
     rows: dict[str, dict[int, float]] = {}
     agree: dict[str, list[float]] = {"lmpc": [], "nmpc": []}
     for n in args.horizons:
         cfg = MPCConfig(horizon=n, max_obstacles=2)
         problems = scenario(n, args.ticks, cfg) * args.repeats
-        t_l, c_l = time_ours(LinearMPC(cfg), problems)
-        t_n, c_n = time_ours(NonlinearMPC(cfg), problems)
+        t_l, c_l = time_ours(LinearMPC(cfg), problems, clock)
+        t_n, c_n = time_ours(NonlinearMPC(cfg), problems, clock)
         t_r, _ = time_ours(
-            NonlinearMPC(MPCConfig(horizon=n, max_obstacles=2, real_time=True)), problems
+            NonlinearMPC(MPCConfig(horizon=n, max_obstacles=2, real_time=True)), problems, clock
         )
-        t_cv, c_cv = _time_route(CvxpyLMPC(cfg, 2, args.cvxpy_solver), problems)
+        t_cv, c_cv = _time_route(CvxpyLMPC(cfg, 2, args.cvxpy_solver), problems, clock)
         rows.setdefault("LMPC ours (OSQP)", {})[n] = np.median(t_l) * 1e3
         rows.setdefault(f"LMPC cvxpy+{args.cvxpy_solver}", {})[n] = np.median(t_cv) * 1e3
         rows.setdefault("NMPC ours (SQP, to tol)", {})[n] = np.median(t_n) * 1e3
         rows.setdefault("NMPC ours (real-time)", {})[n] = np.median(t_r) * 1e3
         agree["lmpc"].append(float(np.max(np.abs(c_l - c_cv) / np.maximum(c_cv, 1e-9))))
         if not args.no_ipopt:
-            t_ip, c_ip = _time_route(IpoptNMPC(cfg, 2), problems)
-            rows.setdefault("NMPC CasADi+IPOPT", {})[n] = np.median(t_ip) * 1e3
+            # Same tolerance class as ours (KKT residual <= sqp_kkt_tol), warm-started from its
+            # previous primal and dual solution shifted by one step: the fair comparison.
+            ipopt = IpoptNMPC(cfg, 2, tol=cfg.sqp_kkt_tol, warm_duals=True)
+            t_ip, c_ip = _time_route(ipopt, problems, clock)
+            rows.setdefault(IPOPT_ROW, {})[n] = np.median(t_ip) * 1e3
             agree["nmpc"].append(float(np.median(np.abs(c_n - c_ip) / np.maximum(c_ip, 1e-9))))
+            # IPOPT's defaults (tol 1e-8, primal warm start only), for reference.
+            t_id, _ = _time_route(IpoptNMPC(cfg, 2), problems, clock)
+            rows.setdefault(IPOPT_DEFAULT_ROW, {})[n] = np.median(t_id) * 1e3
 
     hs = args.horizons
     head = f"{'N_step':<26}" + "".join(f"{n:>9d}" for n in hs)
     print(
         f"Table II layout: median ms per solve, 2 obstacles, dt = 0.25 s, "
-        f"{args.ticks} ticks x {args.repeats} passes"
+        f"{args.ticks} ticks x {args.repeats} passes, {args.clock} clock"
     )
     print(head)
 
@@ -247,13 +300,18 @@ def run(args: argparse.Namespace) -> None:
         n: rows[f"LMPC cvxpy+{args.cvxpy_solver}"][n] / rows["LMPC ours (OSQP)"][n] for n in hs
     }
     line("  speed-up vs cvxpy", ratio, "{:8.1f}x")
-    for name in ("NMPC ours (SQP, to tol)", "NMPC ours (real-time)", "NMPC CasADi+IPOPT"):
+    for name in (
+        "NMPC ours (SQP, to tol)",
+        "NMPC ours (real-time)",
+        IPOPT_ROW,
+        IPOPT_DEFAULT_ROW,
+    ):
         if name in rows:
             line(name, rows[name])
     line("NMPC paper (SNOPT)", PAPER_NMPC)
-    if "NMPC CasADi+IPOPT" in rows:
+    if IPOPT_ROW in rows:
         for name in ("NMPC ours (SQP, to tol)", "NMPC ours (real-time)"):
-            ratio = {n: rows["NMPC CasADi+IPOPT"][n] / rows[name][n] for n in hs}
+            ratio = {n: rows[IPOPT_ROW][n] / rows[name][n] for n in hs}
             line(f"  IPOPT / {name[10:]}", ratio, "{:8.1f}x")
     print(
         "agreement: LMPC vs cvxpy max rel. cost diff "

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planners.models import rollout
+from planners.models import rollout, step
 from planners.mpc import LinearMPC, MPCConfig, MPCSolution, MPCStatus, NonlinearMPC
 from planners.mpc.base import unwrap_reference
 
@@ -34,6 +34,7 @@ def straight(n: int = 10, speed: float = 1.0):
         ({"u_max": (-1.0, 0.6, 2.0)}, "u_min"),  # u_min > u_max
         ({"max_obstacles": 0}, "max_obstacles"),
         ({"sqp_tol": 0.0}, "sqp_tol"),
+        ({"sqp_kkt_tol": -1e-3}, "sqp_kkt_tol"),
     ],
 )
 def test_config_rejects_bad_values_naming_the_field(kwargs, field):
@@ -170,6 +171,40 @@ def test_nmpc_warm_start_needs_fewer_iterations():
         np.testing.assert_allclose(sc.cost, sw.cost, rtol=1e-3)
         x = sw.x[1]
     assert sum(it_warm) < sum(it_cold)
+
+
+def test_nmpc_newton_sqp_converges_in_few_iterations_to_the_same_optimum():
+    """Benchmark-like closed loop (curved reference, two R = 0.4 m obstacles 0.15 m off it,
+    0.2 m / 0.1 rad start offset): with the Lagrangian curvature in the QP Hessian the SQP needs
+    few QPs per tick -- 2 once no obstacle constrains the plan (one QP, then the KKT test
+    passes after one more) -- against Gauss-Newton's linear rate, and reaches the same optimum.
+    """
+    ticks, n = 40, 10
+    u_ref = np.tile([0.8, 0.0, 0.15], (ticks + n, 1))
+    x_ref = rollout(np.zeros(3), u_ref, 0.25)
+    th = x_ref[[10, 20], 2]
+    centres = x_ref[[10, 20], :2] + 0.15 * np.column_stack([-np.sin(th), np.cos(th)])
+    obs = np.column_stack([centres, [0.4, 0.4]])
+    newton = NonlinearMPC(MPCConfig(max_obstacles=2))
+    gauss = NonlinearMPC(MPCConfig(max_obstacles=2, sqp_exact_hessian=False))
+    x = np.array([0.0, 0.2, 0.1])
+    it_n, it_g, clearance = [], [], []
+    for t in range(ticks):
+        args = (x, x_ref[t : t + n + 1], u_ref[t : t + n], obs)
+        sn, sg = newton.solve(*args), gauss.solve(*args)
+        assert sn.status is MPCStatus.SOLVED and sg.status is MPCStatus.SOLVED
+        assert sn.cost == pytest.approx(sg.cost, rel=1e-4)
+        np.testing.assert_allclose(sn.u, sg.u, atol=2e-3)
+        it_n.append(sn.iterations)
+        it_g.append(sg.iterations)
+        clearance.append(np.hypot(*(sn.x[1:, None, :2] - obs[None, :, :2]).T).min())
+        x = step(x, sn.command, 0.25)
+    clearance = np.array(clearance)
+    assert np.all(clearance[:20] < 0.41)  # the obstacles are active for the first 20 ticks
+    assert max(it_n[1:]) <= 6  # warm-started ticks, obstacle active or not
+    assert max(it_n[25:]) <= 3 and np.mean(it_n[25:]) <= 2.1  # free of obstacles
+    assert sum(it_n) <= 115  # 101 measured
+    assert sum(it_g) >= 1.5 * sum(it_n)  # 173 measured: Newton's rate pays
 
 
 def test_unwrap_reference_is_continuous_on_the_branch_of_x0():

@@ -23,6 +23,7 @@ TIGHT = MPCConfig(
     osqp_eps_rel=1e-7,
     osqp_polishing=True,
     sqp_tol=1e-7,
+    sqp_kkt_tol=1e-7,
     sqp_max_iter=100,
     warm_start=False,
 )
