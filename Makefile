@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 eval: $(STAMP)
-	$(PY) -m scripts.evaluate
+	$(PY) -m scripts.evaluate --workers 2 --overwrite --out results/report.md
 
 test: $(STAMP)
 	$(PY) -m pytest -q -n 2

@@ -1,18 +1,10 @@
-"""The env's command-line front ends run with tiny budgets."""
+"""The env benchmark runs with a tiny budget."""
 
 from __future__ import annotations
 
 import argparse
 
-from scripts import evaluate
 from scripts.bench import env as bench_env
-
-
-def test_evaluate_prints_metrics_table(capsys):
-    evaluate.main(["--seed", "0"])
-    out = capsys.readouterr().out
-    assert "time_to_ball" in out and "blue_0" in out
-    assert "True" in out  # the straight-line walker reaches the ball in the default scenario
 
 
 def test_env_benchmark_prints_ratio(capsys):

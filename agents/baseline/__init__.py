@@ -1,0 +1,27 @@
+"""The DAVG + trajectory + cf-MPC baseline of the paper as a controller.
+
+Usage::
+
+    import agents
+    ctrl = agents.make("davg_lmpc")            # or "davg_nmpc"
+    ctrl.reset(seed, info)
+    action = ctrl.act(observation, info)
+    ctrl.draw(env.unwrapped.overlay)           # Fig. 13 view: paths, MPC horizon, keep-out
+"""
+
+from agents.baseline.actions import ActionMapper, robot_config_from_info
+from agents.baseline.config import MPC_KINDS, REPLAN_POLICIES, BaselineConfig
+from agents.baseline.controller import ControllerStats, DAVGMPCController
+from agents.baseline.obstacles import ObstacleConverter, ObstacleMemory
+
+__all__ = [
+    "MPC_KINDS",
+    "REPLAN_POLICIES",
+    "ActionMapper",
+    "BaselineConfig",
+    "ControllerStats",
+    "DAVGMPCController",
+    "ObstacleConverter",
+    "ObstacleMemory",
+    "robot_config_from_info",
+]

@@ -1,0 +1,219 @@
+"""One evaluation episode: paired seeds, env + controller set-up (cached per worker), the rollout,
+and its JSON record. Pure function of its task: the same task gives the same record (apart from
+the ``timing`` entry) whatever the process, worker count or backend.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import time
+import traceback
+import zlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: Record keys that depend on the machine, not the episode (excluded from comparisons).
+NONDETERMINISTIC = ("timing",)
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """What to evaluate: ``label`` in tables, registry ``name`` and factory ``kwargs``."""
+
+    label: str
+    name: str
+    kwargs: tuple[tuple[str, Any], ...] = ()
+
+    @classmethod
+    def parse(cls, value: Any) -> ControllerSpec:
+        """From a registry name, ``(label, name, kwargs)``, ``(name, kwargs)`` or a spec."""
+        if isinstance(value, ControllerSpec):
+            return value
+        if isinstance(value, str):
+            return cls(value, value)
+        if isinstance(value, tuple) and len(value) == 2 and isinstance(value[1], dict):
+            return cls(value[0], value[0], tuple(sorted(value[1].items())))
+        if isinstance(value, tuple) and len(value) == 3:
+            return cls(value[0], value[1], tuple(sorted(dict(value[2]).items())))
+        raise ValueError(
+            "controllers must be registry names, (name, kwargs), (label, name, kwargs) or "
+            f"ControllerSpec, got {value!r}"
+        )
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"label": self.label, "name": self.name, "kwargs": dict(self.kwargs)}
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """Everything besides (controller, scenario, episode) that changes an episode's outcome."""
+
+    base_seed: int = 0
+    perception: Any = "default"  # passed to the env (None: ground truth)
+    time_limit: float | None = None  # s; None: the scenario's own
+    env_kwargs: tuple[tuple[str, Any], ...] = ()  # further gymnasium.make keywords
+    imports: tuple[str, ...] = ()  # modules imported in every worker (user registrations)
+
+    def as_dict(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d["env_kwargs"] = dict(self.env_kwargs)
+        d["imports"] = list(self.imports)
+        return d
+
+
+@dataclass(frozen=True)
+class EpisodeTask:
+    controller: ControllerSpec
+    scenario: str
+    episode: int
+    record_path: str | None = None  # write a video of this episode here (.mp4 / .gif)
+
+    @property
+    def key(self) -> tuple[str, str, int]:
+        return (self.controller.label, self.scenario, self.episode)
+
+
+def _name_key(name: str) -> int:
+    return zlib.crc32(name.encode("utf-8"))  # stable across processes (hash() is salted)
+
+
+def env_seed(base_seed: int, scenario: str, episode: int) -> int:
+    """The env's reset seed for episode ``episode`` of ``scenario``: the same for every
+    controller (paired), independent of worker count and backend."""
+    ss = np.random.SeedSequence([int(base_seed), _name_key(scenario), int(episode)])
+    return int(ss.generate_state(1, dtype=np.uint32)[0])
+
+
+def controller_seed(base_seed: int, scenario: str, episode: int, controller: str) -> int:
+    """The controller's reset seed (its own stream, also paired across runs)."""
+    ss = np.random.SeedSequence(
+        [int(base_seed), _name_key(scenario), int(episode), _name_key(controller), 1]
+    )
+    return int(ss.generate_state(1, dtype=np.uint32)[0])
+
+
+@dataclass
+class EpisodeRunner:
+    """Runs tasks, keeping one env per (scenario, render) and one controller per spec."""
+
+    settings: RunSettings
+    _envs: dict[tuple[str, bool], Any] = field(default_factory=dict)
+    _controllers: dict[ControllerSpec, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for module in self.settings.imports:
+            importlib.import_module(module)
+
+    def env(self, scenario: str, render: bool) -> Any:
+        key = (scenario, render)
+        if key not in self._envs:
+            self._envs[key] = make_env(self.settings, scenario, render)
+        return self._envs[key]
+
+    def controller(self, spec: ControllerSpec) -> Any:
+        if spec not in self._controllers:
+            import agents
+
+            self._controllers[spec] = agents.make(spec.name, **dict(spec.kwargs))
+        return self._controllers[spec]
+
+    def close(self) -> None:
+        for env in self._envs.values():
+            env.close()
+        self._envs.clear()
+
+    def run(self, task: EpisodeTask) -> dict[str, Any]:
+        """The record of one episode; never raises (a failure is recorded with the error)."""
+        s = self.settings
+        rec: dict[str, Any] = {
+            "type": "episode",
+            "controller": task.controller.label,
+            "scenario": task.scenario,
+            "episode": task.episode,
+            "env_seed": env_seed(s.base_seed, task.scenario, task.episode),
+            "controller_seed": controller_seed(
+                s.base_seed, task.scenario, task.episode, task.controller.label
+            ),
+            "status": "ok",
+            "error": None,
+            "steps": 0,
+            "metrics": None,
+            "controller_stats": None,
+        }
+        t0 = time.perf_counter()
+        act_time = 0.0
+        frames: list[np.ndarray] = []
+        try:
+            env = self.env(task.scenario, task.record_path is not None)
+            ctrl = self.controller(task.controller)
+            obs, info = env.reset(seed=rec["env_seed"])
+            rec["time_limit"] = float(env.unwrapped.par.time_limit)
+            ctrl.reset(rec["controller_seed"], info)
+            while True:
+                ta = time.perf_counter()
+                action = ctrl.act(obs, info)
+                act_time += time.perf_counter() - ta
+                if task.record_path is not None:
+                    frames.append(_frame(env, ctrl))
+                obs, _, terminated, truncated, info = env.step(action)
+                rec["steps"] += 1
+                if terminated or truncated:
+                    break
+            rec["metrics"] = info["episode_metrics"]
+            stats = getattr(ctrl, "episode_stats", None)
+            if callable(stats):
+                rec["controller_stats"] = stats().get("counts")
+            if task.record_path is not None:
+                frames.append(_frame(env, ctrl))
+                from agents.evaluation.recording import write_video
+
+                write_video(frames, task.record_path, fps=env.metadata.get("render_fps", 20))
+                rec["video"] = str(Path(task.record_path))
+        except Exception as exc:
+            rec["status"] = "failed"
+            rec["error"] = f"{type(exc).__name__}: {exc}"
+            rec["traceback"] = traceback.format_exc(limit=6)
+            # The env and controller may be in a broken state: rebuild them next time.
+            self._envs.pop((task.scenario, task.record_path is not None), None)
+            self._controllers.pop(task.controller, None)
+        rec["timing"] = {
+            "wall_s": time.perf_counter() - t0,
+            "act_ms_mean": 1e3 * act_time / max(1, rec["steps"]),
+        }
+        return rec
+
+
+def make_env(settings: RunSettings, scenario: str, render: bool) -> Any:
+    """The single-agent GoToBall env for ``scenario`` (time limit overridden if set)."""
+    import gymnasium
+
+    import soccer_env  # noqa: F401  (registers the Gymnasium ids)
+    from soccer_env.scenarios import get_scenario
+
+    sc = get_scenario(scenario)
+    if settings.time_limit is not None:
+        sc = dataclasses.replace(sc, time_limit=float(settings.time_limit))
+    return gymnasium.make(
+        "soccer_env/GoToBall-v0",
+        scenario=sc,
+        perception=settings.perception,
+        render_mode="rgb_array" if render else None,
+        disable_env_checker=True,
+        **dict(settings.env_kwargs),
+    )
+
+
+def _frame(env: Any, ctrl: Any) -> np.ndarray:
+    overlay = env.unwrapped.overlay
+    overlay.clear()
+    ctrl.draw(overlay)
+    return np.asarray(env.render())
+
+
+def comparable(record: dict[str, Any]) -> dict[str, Any]:
+    """``record`` without its machine-dependent entries."""
+    return {k: v for k, v in record.items() if k not in NONDETERMINISTIC}

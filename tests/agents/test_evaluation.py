@@ -1,0 +1,200 @@
+"""The evaluation pipeline: paired seeds, identical results across backends and worker counts,
+resume, failures recorded without stopping the run, bad names, and the baseline-vs-chaser claim."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import agents
+from agents import Controller
+from agents.evaluation import (
+    comparable,
+    controller_seed,
+    env_seed,
+    evaluate,
+    format_table,
+    read_records,
+)
+from agents.evaluation.summary import rows_as_dicts
+
+FAST = {"time_limit": 2.0, "progress": False}
+
+
+def test_env_seed_is_paired_across_controllers_and_distinct_across_episodes_and_scenarios():
+    seeds = {env_seed(0, s, e) for s in ("paper_fig10", "crowded_ball") for e in range(50)}
+    assert len(seeds) == 100
+    assert env_seed(0, "paper_fig10", 3) == env_seed(0, "paper_fig10", 3)
+    assert env_seed(1, "paper_fig10", 3) != env_seed(0, "paper_fig10", 3)
+    assert controller_seed(0, "paper_fig10", 3, "a") != controller_seed(0, "paper_fig10", 3, "b")
+
+
+def test_every_controller_sees_the_same_scenario_instance():
+    res = evaluate(["random", "straight_chaser"], ["gotoball_default"], 3, **FAST)
+    by_ctrl = {}
+    for r in res.records:
+        by_ctrl.setdefault(r["controller"], []).append((r["episode"], r["env_seed"]))
+    assert by_ctrl["random"] == by_ctrl["straight_chaser"]
+    assert len({s for _, s in by_ctrl["random"]}) == 3
+
+
+def _run(**kw):
+    return evaluate(
+        ["davg_lmpc", "random"],
+        ["sudden_obstacle", "gotoball_default"],
+        2,
+        base_seed=7,
+        **FAST,
+        **kw,
+    )
+
+
+def _same(a, b):
+    assert [comparable(r) for r in a.records] == [comparable(r) for r in b.records]
+    assert rows_as_dicts(a.summary) == rows_as_dicts(b.summary)
+
+
+def test_identical_results_for_one_worker_two_workers_and_ray():
+    one = _run(workers=1)
+    assert all(r["status"] == "ok" for r in one.records), [r["error"] for r in one.records]
+    two = _run(workers=2)
+    _same(one, two)
+    pytest.importorskip("ray")
+    ray_res = _run(backend="ray", workers=2)
+    _same(one, ray_res)
+
+
+def test_resumed_run_gives_the_same_summary_as_an_uninterrupted_one(tmp_path):
+    full = evaluate(["straight_chaser", "random"], ["gotoball_default"], 4, **FAST)
+    path = tmp_path / "records.jsonl"
+    evaluate(["straight_chaser", "random"], ["gotoball_default"], [0, 2], records_path=path, **FAST)
+    with path.open("a") as fh:  # the process died mid-write
+        fh.write('{"type": "episode", "controller": "random", "scen')
+    resumed = evaluate(
+        ["straight_chaser", "random"],
+        ["gotoball_default"],
+        4,
+        records_path=path,
+        resume=True,
+        **FAST,
+    )
+    _same(full, resumed)
+    assert resumed.resumed == 4 and full.resumed == 0
+    header, recs = read_records(path)
+    assert header["settings"]["time_limit"] == 2.0
+    assert len(recs) == 8  # 4 from the first run, 4 new, the torn line dropped
+    with pytest.raises(ValueError, match="resume"):
+        evaluate(["random"], ["gotoball_default"], 1, records_path=path, **FAST)
+    with pytest.raises(ValueError, match="settings"):
+        evaluate(
+            ["random"],
+            ["gotoball_default"],
+            1,
+            records_path=path,
+            resume=True,
+            progress=False,
+            time_limit=3.0,
+        )
+
+
+class Exploding(Controller):
+    def reset(self, seed, info):
+        self.t = 0
+
+    def act(self, observation, info):
+        self.t += 1
+        if self.t == 10:
+            raise RuntimeError("boom at step 10")
+        return np.zeros(4, np.float32)
+
+
+def test_a_controller_raising_mid_episode_is_recorded_as_failed_and_the_run_continues(tmp_path):
+    agents.register("test_exploding", Exploding, overwrite=True)
+    path = tmp_path / "r.jsonl"
+    res = evaluate(
+        ["test_exploding", "straight_chaser"], ["gotoball_default"], 2, records_path=path, **FAST
+    )
+    failed = [r for r in res.records if r["status"] == "failed"]
+    assert len(failed) == 2 and all("boom at step 10" in r["error"] for r in failed)
+    assert all(r["status"] == "ok" for r in res.records if r["controller"] == "straight_chaser")
+    _, recs = read_records(path)
+    assert len(recs) == 4
+    row = next(r for r in res.summary if r["controller"] == "test_exploding")
+    assert row["failed"] == 2 and row["collisions"].n == 0
+    assert "test_exploding" in format_table(res.summary)
+
+
+def test_unknown_controller_and_scenario_names_list_the_valid_ones():
+    with pytest.raises(ValueError, match="davg_lmpc"):
+        evaluate(["davg_lmcp"], ["paper_fig10"], 1, **FAST)
+    with pytest.raises(ValueError, match="paper_fig10"):
+        evaluate(["random"], ["paper_fig11"], 1, **FAST)
+    with pytest.raises(ValueError, match=r"no_model|not installed"):
+        evaluate(["sb3:/nonexistent/no_model.zip"], ["paper_fig10"], 1, **FAST)
+
+
+OBSTACLE_SCENARIOS = ["paper_fig10", "start_inside_obstacle", "sudden_obstacle", "crowded_ball"]
+
+
+def test_baseline_has_fewer_collisions_than_the_straight_chaser_on_obstacle_scenarios():
+    res = evaluate(
+        ["davg_lmpc", "straight_chaser"],
+        OBSTACLE_SCENARIOS,
+        2,
+        base_seed=0,
+        time_limit=15.0,
+        progress=False,
+    )
+    assert all(r["status"] == "ok" for r in res.records)
+    total = {
+        c: sum(r["metrics"]["collisions"] for r in res.records if r["controller"] == c)
+        for c in ("davg_lmpc", "straight_chaser")
+    }
+    assert total["davg_lmpc"] < total["straight_chaser"], total
+
+
+def test_cli_writes_records_table_markdown_and_plots(tmp_path, capsys):
+    from agents.evaluation.cli import main
+
+    out = tmp_path / "results.md"
+    code = main(
+        [
+            "--controllers",
+            "straight_chaser,random",
+            "--scenarios",
+            "gotoball_default",
+            "--episodes",
+            "2",
+            "--time-limit",
+            "2",
+            "--records",
+            str(tmp_path / "r.jsonl"),
+            "--out",
+            str(out),
+            "--summary-json",
+            str(tmp_path / "s.json"),
+            "--no-progress",
+            "--record",
+            "random:gotoball_default:0",
+            "--video-dir",
+            str(tmp_path / "v"),
+        ]
+    )
+    assert code == 0
+    printed = capsys.readouterr().out
+    assert "straight_chaser" in printed and "t_ball med" in printed
+    text = out.read_text()
+    assert "python -m scripts.evaluate" in text and "| straight_chaser |" in text
+    pngs = sorted(p.name for p in (tmp_path / "results_plots").glob("*.png"))
+    assert pngs == [
+        "eval_collisions.png",
+        "eval_success.png",
+        "eval_time_to_ball.png",
+        "eval_time_to_ball_km.png",
+    ]
+    assert (tmp_path / "v" / "random_gotoball_default_0.gif").stat().st_size > 1000
+    assert json.loads((tmp_path / "s.json").read_text())[0]["controller"] == "straight_chaser"
+    assert main(["--controllers", "nope", "--no-progress"]) == 2
+    assert "unknown controller 'nope'" in capsys.readouterr().err
