@@ -12,9 +12,9 @@ from pettingzoo import ParallelEnv
 from soccer_env.actions import ACTION_DIM, _to_command, validate_actions
 from soccer_env.behaviours import make_human_behaviour, make_robot_behaviour
 from soccer_env.config import EnvConfig, make_config
-from soccer_env.info import agent_info, other_bodies, perfect_percepts, robot_info
+from soccer_env.info import agent_info, agent_infos, other_bodies, perfect_percepts, robot_info
 from soccer_env.metrics import EpisodeMetrics
-from soccer_env.observation import ObservationBuilder
+from soccer_env.observation import ObservationBuilder, clip_unit
 from soccer_env.perception import PerfectPerception, make_perception
 from soccer_env.render import Overlay
 from soccer_env.rewards import gotoball_terms, match_terms, zero_terms
@@ -167,6 +167,7 @@ class SoccerParallelEnv(ParallelEnv):
         self._gotoball = cfg.task.kind == "gotoball"
         geometry = cfg.field.geometry
         self._goals = [geometry.opponent_goal(t) for t in self.robot_teams]
+        self._goal_x = self._team_sign * geometry.half_length  # x of the goal each robot attacks
         self._metrics = EpisodeMetrics(cfg.physics.ball_radius, cfg.robot.reach_distance)
         self._robot_info = {
             a: robot_info(cfg.robot, self.robot_teams[self._index[a]]) for a in self.possible_agents
@@ -179,6 +180,7 @@ class SoccerParallelEnv(ParallelEnv):
         self._state: WorldState | None = None
         self._percepts: list[Percept] = []
         self._bodies_cache: tuple[Any, ...] = (None, None, None)
+        self._others_now: list[np.ndarray] = []  # per robot, rows it sees in truth this step
 
     # -- spaces ---------------------------------------------------------------------------------
 
@@ -240,17 +242,17 @@ class SoccerParallelEnv(ParallelEnv):
         self._prev_collisions = np.zeros(len(self.robot_names), dtype=np.int64)
         self._reached = self._prev_gap <= cfg.robot.reach_distance
         self.overlay.clear()
-        observations = {a: self._observe(a) for a in self.agents}
-        infos = {a: self._info(a, zero_terms(cfg.task.kind)) for a in self.agents}
+        idx = [self._index[a] for a in self.agents]
+        observations = self._observe_agents(self.agents, idx)
+        infos = self._infos(self.agents, idx, [zero_terms(cfg.task.kind) for _ in idx])
         if self.render_mode == "human":
             self.render()
         return observations, infos
 
     def _ball_to_goal(self, state: WorldState) -> np.ndarray:
         """Per robot, the ball's distance (m) to the goal that robot's team attacks."""
-        hl = state.field.half_length
-        goal_x = self._team_sign * hl
-        return np.hypot(goal_x - state.ball_position[0], state.ball_position[1])
+        bx, by = state.ball_position.tolist()
+        return np.hypot(self._goal_x - bx, by)
 
     def step(
         self, actions: dict[str, np.ndarray]
@@ -319,13 +321,16 @@ class SoccerParallelEnv(ParallelEnv):
         truncated_all = bool(self._steps >= self.max_steps)
         task = cfg.task
 
-        observations, rewards, terms, truncs, infos = {}, {}, {}, {}, {}
+        rewards, terms, truncs = {}, {}, {}
         new_coll_l = new_coll.tolist()
         gap_l, prev_gap_l = gap.tolist(), self._prev_gap.tolist()
         ball_goal_l, prev_ball_goal_l = ball_goal.tolist(), self._prev_ball_goal.tolist()
         reached_l, reached_now_l = self._reached.tolist(), reached_now.tolist()
-        for agent in self.agents:
-            i = self._index[agent]
+        live = self.agents
+        index = self._index
+        idx = [index[a] for a in live]
+        terms_list = []
+        for agent, i in zip(live, idx, strict=True):
             if self._gotoball:
                 terms_i = gotoball_terms(
                     task, prev_gap_l[i], gap_l[i], new_coll_l[i], reached_now_l[i]
@@ -345,9 +350,11 @@ class SoccerParallelEnv(ParallelEnv):
             rewards[agent] = float(sum(terms_i.values()))
             terms[agent] = terminated
             truncs[agent] = truncated_all and not terminated
-            observations[agent] = self._observe(agent)
-            infos[agent] = self._info(agent, terms_i)
-            if terminated or truncated_all:
+            terms_list.append(terms_i)
+        observations = self._observe_agents(live, idx)
+        infos = self._infos(live, idx, terms_list)
+        for agent, i in zip(live, idx, strict=True):
+            if terms[agent] or truncated_all:
                 infos[agent]["episode_metrics"] = self._metrics.result(i, self._success(i))
         self._prev_gap = gap
         self._prev_ball_goal = ball_goal
@@ -374,14 +381,52 @@ class SoccerParallelEnv(ParallelEnv):
         time_left = max(0.0, 1.0 - self._steps / self.max_steps)
         return self._obs.build(p, target, self._team_sign_l[i], time_left)
 
+    def _observe_agents(self, agents: list[str], idx: list[int]) -> dict[str, np.ndarray]:
+        """Every listed agent's observation, stacked into one array and clipped at once
+        (each agent gets its own row: new every step, disjoint from the others)."""
+        if not agents:
+            return {}
+        time_left = max(0.0, 1.0 - self._steps / self.max_steps)
+        entries, percepts, team = self._obs.entries, self._percepts, self._team_sign_l
+        rows = []
+        for i in idx:
+            p = percepts[i]
+            target = p.ball if self._gotoball else self._goals[i]
+            if not math.isfinite(target[0]):
+                target = p.pose[:2]  # ball never seen: no target offset
+            rows.append(entries(p, target, team[i], time_left))
+        return dict(zip(agents, clip_unit(np.array(rows, dtype=np.float32)), strict=True))
+
+    def _infos(
+        self, agents: list[str], idx: list[int], reward_terms: list[dict[str, float]]
+    ) -> dict[str, dict[str, Any]]:
+        assert self._state is not None
+        bodies, bvel, _ = self._bodies_cache
+        return agent_infos(
+            agents,
+            idx,
+            self._percepts,
+            self._state,
+            bodies,
+            bvel,
+            self._others_now,
+            self._robot_info,
+            None if self._gotoball else self._goals,
+            reward_terms,
+        )
+
     def _observe_world(self) -> WorldState:
         """Snapshot the world and run perception (the once-per-step ground truth -> percepts)."""
         assert self.world is not None
         state, bodies, bvel, active = self.world.snapshot()
         self._state = state
         self._bodies_cache = (bodies, bvel, active)
-        if type(self._perception) is PerfectPerception:
+        if active.all():
+            others = self._others
+        else:
             others = [other_bodies(i, active, self._others) for i in range(state.n_robots)]
+        self._others_now = others
+        if type(self._perception) is PerfectPerception:
             self._percepts = perfect_percepts(state, bodies, bvel, others)
         else:
             self._percepts = self._perception.perceive(state)

@@ -47,12 +47,16 @@ def perfect_percepts(
 ) -> list[Percept]:
     """Exactly :class:`~soccer_env.perception.PerfectPerception`'s output, but from the world
     snapshot's arrays and precomputed indices (``others[i]``: rows seen by robot ``i``). The
-    ground-truth setting is the one the throughput benchmark runs; tests check the equality."""
+    ground-truth setting is the one the throughput benchmark runs; tests check the equality.
+    Each percept gets its own rows of per-step copies (no memory shared between percepts)."""
+    pose, vel = state.robot_pose.copy(), state.robot_velocity.copy()
+    ball = np.empty((len(others), 2))
+    ball[:] = state.ball_position  # one row per percept
     return [
         Percept(
-            pose=state.robot_pose[i].copy(),
-            velocity=state.robot_velocity[i].copy(),
-            ball=state.ball_position.copy(),
+            pose=pose[i],
+            velocity=vel[i],
+            ball=ball[i],
             ball_visible=True,
             ball_age=0.0,
             obstacles=bodies[ids],
@@ -107,3 +111,66 @@ def agent_info(
         "time": float(state.time),
         "rewards": reward_terms,
     }
+
+
+def agent_infos(
+    agents: list[str],
+    indices: list[int],
+    percepts: list[Percept],
+    state: WorldState,
+    bodies: np.ndarray,
+    bvel: np.ndarray,
+    others: list[np.ndarray],
+    statics: dict[str, dict[str, Any]],
+    goals: list[np.ndarray] | None,
+    reward_terms: list[dict[str, float]],
+) -> dict[str, dict[str, Any]]:
+    """:func:`agent_info` for several agents at once (the per-step hot path): the same dicts,
+    with the arrays every agent needs gathered once. ``others[i]``: rows robot ``i`` sees in
+    truth (from :func:`other_bodies`); ``goals``: per robot, or None for gotoball."""
+    # One copy of the ground truth per step; agents get disjoint rows (new every call).
+    pose, vel = state.robot_pose.copy(), state.robot_velocity.copy()
+    balls = np.empty((len(agents), 2, 2))  # per agent: true ball position and velocity
+    balls[:, 0] = state.ball_position
+    balls[:, 1] = state.ball_velocity
+    time = float(state.time)
+    isfinite = math.isfinite
+    out = {}
+    for n, (agent, i, terms) in enumerate(zip(agents, indices, reward_terms, strict=True)):
+        p = percepts[i]
+        # A never-seen ball is None rather than NaN: NaN != NaN would make identical infos
+        # compare unequal (and silently poison a planner's arithmetic).
+        pb = p.ball
+        est_ball = pb.copy() if isfinite(pb[0]) else None
+        if goals is not None:
+            target = goals[i].copy()
+        else:
+            target = None if est_ball is None else est_ball.copy()
+        static = statics[agent]
+        robot = static.copy()
+        robot["limits"] = static["limits"].copy()
+        ids = others[i]
+        out[agent] = {
+            "estimate": {
+                "pose": p.pose,
+                "velocity": p.velocity,
+                "ball": est_ball,
+                "ball_visible": bool(p.ball_visible),
+                "ball_age": float(p.ball_age),
+                "obstacles": p.obstacles,
+                "obstacle_velocity": p.obstacle_velocity,
+            },
+            "truth": {
+                "pose": pose[i],
+                "velocity": vel[i],
+                "ball": balls[n, 0],
+                "ball_velocity": balls[n, 1],
+                "obstacles": bodies[ids],
+                "obstacle_velocity": bvel[ids],
+            },
+            "robot": robot,
+            "target": target,
+            "time": time,
+            "rewards": terms,
+        }
+    return out

@@ -46,6 +46,7 @@ class EpisodeMetrics:
         n = state.n_robots
         self.teams = teams
         self.prev_xy = state.robot_pose[:, :2].copy()
+        self._diag = np.arange(n)
         self.path_length = np.zeros(n)
         self.min_clearance = clearances(state)
         self.time_to_ball: list[float | None] = [None] * n
@@ -53,12 +54,11 @@ class EpisodeMetrics:
         self.collisions = np.zeros((n, len(COLLISION_TYPES)), dtype=np.int64)
         self._mark_reached(state, ball_gap(state, self.ball_radius))
 
-    def _mark_reached(self, state: WorldState, gap: np.ndarray) -> np.ndarray:
-        reached = gap <= self.reach_distance
-        for i in np.flatnonzero(reached):
-            if self.time_to_ball[i] is None:
-                self.time_to_ball[i] = float(state.time)
-        return reached
+    def _mark_reached(self, state: WorldState, gap: np.ndarray) -> None:
+        reach, ttb = self.reach_distance, self.time_to_ball
+        for i, g in enumerate(gap.tolist()):
+            if g <= reach and ttb[i] is None:
+                ttb[i] = float(state.time)
 
     def update(
         self,
@@ -69,20 +69,21 @@ class EpisodeMetrics:
     ) -> np.ndarray:
         """Fold in one control step; returns each robot's ball gap (m).
 
-        One distance matrix from every robot to every body and the ball serves both the
-        clearance and the ball gap (this runs every step)."""
+        One distance matrix from every robot to every body, the ball and every robot's previous
+        position serves the clearance, the ball gap and the path length (this runs every step).
+        """
         bodies = state.bodies() if bodies is None else bodies
         active = state.body_active() if active is None else active
         xy = state.robot_pose[:, :2]
-        d = xy - self.prev_xy
-        self.path_length += np.sqrt(np.einsum("ij,ij->i", d, d))
-        self.prev_xy = xy
-        nb = bodies.shape[0]
-        pts = np.empty((nb + 1, 2))
+        n, nb = xy.shape[0], bodies.shape[0]
+        pts = np.empty((nb + 1 + n, 2))
         pts[:nb] = bodies[:, :2]
         pts[nb] = state.ball_position
+        pts[nb + 1 :] = self.prev_xy
         diff = xy[:, None, :] - pts[None, :, :]
         dist = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
+        self.path_length += dist[self._diag, self._diag + (nb + 1)]
+        self.prev_xy = xy
         gap = dist[:, :nb] - bodies[:, 2]
         gap.flat[:: nb + 1] = np.inf  # a robot is not its own obstacle
         if not active.all():

@@ -55,6 +55,15 @@ class ObservationBuilder:
     def build(
         self, percept: Percept, target: np.ndarray, team_sign: float, time_left: float
     ) -> np.ndarray:
+        """The clipped float32 vector of one robot."""
+        arr = np.array(self.entries(percept, target, team_sign, time_left), dtype=np.float32)
+        return clip_unit(arr)
+
+    def entries(
+        self, percept: Percept, target: np.ndarray, team_sign: float, time_left: float
+    ) -> list[float]:
+        """The vector's entries as Python floats, not yet clipped (the env stacks every agent's
+        into one array and clips it with :func:`clip_unit`)."""
         # Scalar Python on purpose: a handful of entries per robot, where numpy's per-call
         # overhead would dominate the env step (tests compare against a numpy reference).
         x, y, th = percept.pose.tolist()
@@ -92,6 +101,12 @@ class ObservationBuilder:
             out += [0.0] * (BODY_FEATURES * (k - min(k, len(rows))))
         dx, dy = float(target[0]) - x, float(target[1]) - y
         out += ((c * dx + s * dy) * inv, (-s * dx + c * dy) * inv, team_sign, time_left)
-        arr = np.array(out, dtype=np.float32)
-        arr.clip(-1.0, 1.0, out=arr)
-        return arr
+        return out
+
+
+def clip_unit(arr: np.ndarray) -> np.ndarray:
+    """Clip to [-1, 1] in place (NaN stays NaN) and return ``arr``: ``ndarray.clip``'s result
+    with two ufunc calls instead of its Python-level wrapper."""
+    np.minimum(arr, 1.0, out=arr)
+    np.maximum(arr, -1.0, out=arr)
+    return arr

@@ -41,7 +41,7 @@ class FieldGeometry:
         return -self.opponent_goal(team)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class WorldState:
     """Ground truth at one control step. Arrays are read-only views; do not mutate them.
 
@@ -85,7 +85,7 @@ class WorldState:
         return np.concatenate([np.ones(self.n_robots, dtype=bool), self.human_active.astype(bool)])
 
 
-@dataclass
+@dataclass(slots=True)
 class Percept:
     """What one robot believes at one control step (world frame).
 

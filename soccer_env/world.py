@@ -37,6 +37,39 @@ try:
     def _handle(body: pymunk.Body) -> Any:
         return body._body
 
+    def _space_stepper(space: pymunk.Space) -> Any:
+        """``space.step`` without its Python bookkeeping when there is none to do.
+
+        pymunk's ``Space.step`` checks newly added bodies, locks the space and then runs
+        deferred adds/removes and post-step callbacks; the world's collision callbacks never
+        defer anything, so after the first step only the C step remains. Whenever some
+        bookkeeping is pending this falls back to ``Space.step``."""
+        c_step, handle = _cp.cpSpaceStep, space._space
+        slow = space.step
+        if space.threaded or not all(
+            hasattr(space, a)
+            for a in ("_bodies_to_check", "_add_later", "_remove_later", "_post_step_callbacks")
+        ):
+            return slow
+
+        def step(dt: float) -> None:
+            if (
+                space._bodies_to_check
+                or space._add_later
+                or space._remove_later
+                or space._post_step_callbacks
+                or space._removed_shapes
+            ):
+                slow(dt)
+                return
+            space._locked = True
+            try:
+                c_step(handle, dt)
+            finally:
+                space._locked = False
+
+        return step
+
 except (ImportError, AttributeError):  # pragma: no cover - other pymunk builds
     _get_pos, _get_vel = pymunk.Body.position.fget, pymunk.Body.velocity.fget
     _get_angle, _get_w = pymunk.Body.angle.fget, pymunk.Body.angular_velocity.fget
@@ -44,6 +77,9 @@ except (ImportError, AttributeError):  # pragma: no cover - other pymunk builds
 
     def _handle(body: pymunk.Body) -> Any:
         return body
+
+    def _space_stepper(space: pymunk.Space) -> Any:
+        return space.step
 
 
 WALL_THICKNESS = 0.05  # m, segment radius
@@ -153,6 +189,8 @@ class World:
         self._robot_handles = [_handle(b) for b in self.robot_bodies]
         self._control_handles = [_handle(b) for b in self.control_bodies]
         self._human_handles = [_handle(b) for b in self.human_bodies]
+        self._ball_handle = _handle(self.ball_body)
+        self._space_step = _space_stepper(space)
         # Lists of [vx, vy, omega] per robot (body frame): scalar code in the substep loop.
         self.v_body: list[list[float]] = [[0.0, 0.0, 0.0] for _ in range(self.n_robots)]
         self.command: list[list[float]] = [[0.0, 0.0, 0.0] for _ in range(self.n_robots)]
@@ -214,6 +252,7 @@ class World:
     ) -> None:
         """Velocities (n_h, 2) for the coming control step; optional activity and teleports."""
         current = self.human_active.tolist()
+        handles = self._human_handles
         for j, body in enumerate(self.human_bodies):
             if active is not None and bool(active[j]) != current[j]:
                 self.set_human_active(j, bool(active[j]))
@@ -221,7 +260,7 @@ class World:
                 body.position = (float(teleport[j][0]), float(teleport[j][1]))
                 if self.human_active[j]:
                     self.space.reindex_shapes_for_body(body)
-            _set_vel(_handle(body), (float(velocity[j][0]), float(velocity[j][1])))
+            _set_vel(handles[j], (float(velocity[j][0]), float(velocity[j][1])))
 
     def command_robots(self, command: np.ndarray | list[list[float]]) -> None:
         """Body-frame (vx, vy, omega[, ...]) commands (n, >=3); clipped to the speed limits."""
@@ -259,16 +298,18 @@ class World:
         cfg = self.robot_cfg
         if self.time - self.last_kick[index] < cfg.kick_cooldown:
             return False
-        body = self.robot_bodies[index]
-        bx, by = self.ball_body.position
-        rx, ry = body.position
-        dx, dy = bx - rx, by - ry
+        body = self._robot_handles[index]
+        b, r = _get_pos(self._ball_handle), _get_pos(body)
+        dx, dy = b.x - r.x, b.y - r.y
         gap = math.hypot(dx, dy) - cfg.radius - self.physics.ball_radius
-        bearing = (math.atan2(dy, dx) - body.angle + math.pi) % (2 * math.pi) - math.pi
-        if gap > cfg.kick_reach or abs(bearing) > cfg.kick_cone:
+        if gap > cfg.kick_reach:
             return False
-        c, s = math.cos(body.angle), math.sin(body.angle)
-        self.ball_body.velocity = (c * cfg.kick_speed, s * cfg.kick_speed)
+        angle = _get_angle(body)
+        bearing = (math.atan2(dy, dx) - angle + math.pi) % (2 * math.pi) - math.pi
+        if abs(bearing) > cfg.kick_cone:
+            return False
+        c, s = math.cos(angle), math.sin(angle)
+        _set_vel(self._ball_handle, (c * cfg.kick_speed, s * cfg.kick_speed))
         self.last_kick[index] = self.time
         return True
 
@@ -287,7 +328,7 @@ class World:
         cmd = self.command
         vb = self.v_body
         cos, sin = math.cos, math.sin
-        step = self.space.step
+        step = self._space_step
         set_vel, set_w, get_vel = _set_vel, _set_w, _get_vel
         # Headings integrate exactly as pymunk does (a += w dt; an infinite moment means contacts
         # never change w), so they are tracked here instead of read back every substep.
@@ -323,7 +364,8 @@ class World:
     def ball_event(self) -> str | None:
         """``"blue"``/``"red"`` when that team scored, ``"out"`` when the ball fully crossed a line
         elsewhere, else None."""
-        x, y = self.ball_body.position
+        p = _get_pos(self._ball_handle)
+        x, y = p.x, p.y
         rb = self.physics.ball_radius
         hl, hw = self.geometry.half_length, self.geometry.half_width
         if abs(x) > hl + rb:
@@ -420,6 +462,8 @@ class World:
             "_robot_handles",
             "_control_handles",
             "_human_handles",
+            "_ball_handle",
+            "_space_step",
         ):
             d.pop(key, None)
         d["_snapshot"] = snap

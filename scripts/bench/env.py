@@ -29,6 +29,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="perception settings to measure, each 'truth' (ground truth) or a preset name",
     )
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--breakdown",
+        action="store_true",
+        help="also print where a soccer_env step goes (us per step per stage, CPU time)",
+    )
 
 
 def _stepper(env: Any, seed: int, pool_size: int = 256) -> Callable[[int], float]:
@@ -106,7 +111,66 @@ def run(args: argparse.Namespace) -> dict[str, float]:
         )
         out[name] = med[name]
         out[f"{name}/ratio"] = ratio
+    if args.breakdown:
+        for name, env in envs.items():
+            stages, total = breakdown(env, args.steps, args.seed)
+            parts = ", ".join(f"{k} {v:.0f}" for k, v in stages.items())
+            print(f"  {name} us/step (CPU): total {total:.0f} = {parts}")
+            out.update({f"{name}/us/{k}": v for k, v in stages.items()})
     for env in envs.values():
         env.close()
     mpe.close()
     return out
+
+
+# Stages timed by :func:`breakdown`: label -> (object path from the env, method names; the first
+# one the object has is timed: the batched builders, else the per-agent ones of older versions).
+_STAGES = {
+    "physics": ("world", ("step",)),
+    "snapshot": ("world", ("snapshot",)),
+    "perception": ("_perception", ("perceive",)),
+    "metrics": ("_metrics", ("update",)),
+    "observations": ("", ("_observe_agents", "_observe")),
+    "infos": ("", ("_infos", "_info")),
+}
+
+
+def breakdown(env: Any, steps: int, seed: int) -> tuple[dict[str, float], float]:
+    """CPU microseconds per step spent in each stage of ``env.step`` (and the rest), measured by
+    wrapping the stage methods on this env instance for ``steps`` steps (then unwrapped).
+
+    CPU time of this thread (``time.thread_time``), so time the OS gives to other processes on a
+    shared machine is not counted; the wrappers add well under a microsecond per stage call."""
+    clock = time.thread_time
+    spent = dict.fromkeys(_STAGES, 0.0)
+    wrapped = []
+    for label, (path, methods) in _STAGES.items():
+        obj = getattr(env, path) if path else env
+        method = next((m for m in methods if hasattr(obj, m)), None)
+        if obj is None or method is None:
+            continue
+        inner = getattr(obj, method)
+
+        def timed(*a: Any, _inner: Any = inner, _label: str = label, **k: Any) -> Any:
+            t0 = clock()
+            try:
+                return _inner(*a, **k)
+            finally:
+                spent[_label] += clock() - t0
+
+        setattr(obj, method, timed)
+        wrapped.append((obj, method))
+    try:
+        run = _stepper(env, seed)
+        run(min(200, steps))  # warm-up (also resets)
+        for label in spent:
+            spent[label] = 0.0
+        t0 = clock()
+        run(steps)
+        total = clock() - t0
+    finally:
+        for obj, method in wrapped:
+            delattr(obj, method)  # drop the instance attribute: the class method again
+    stages = {k: v / steps * 1e6 for k, v in spent.items()}
+    stages["rest"] = total / steps * 1e6 - sum(stages.values())
+    return stages, total / steps * 1e6

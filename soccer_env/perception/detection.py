@@ -26,8 +26,13 @@ Poisson process of rate ``ghost_rate`` per observer, uniform in bearing over the
 over [0.5 m, min(range limit, 20 m)], radius ``ghost_radius``; they last one step and are never
 remembered.
 
-Implementation: planar vectors are complex numbers (a rotation is one multiply) and the ball is
-an extra target column, so one step is a few dozen numpy calls whatever the body count.
+Implementation: planar vectors are complex numbers (a rotation is one multiply), geometry is done
+in each observer's camera frame, the noise is added there (isotropic, so the same in distribution
+as world-frame noise) and the estimated pose then places the measurement; the ball is an extra
+target column, so one step is a few dozen numpy calls whatever the body count. Nothing
+random depends on the state, so the randomness is generated :data:`BLOCK` steps at a time: the
+flicker chains are run ahead and folded with the misses into one per-step gate, and the noise,
+ghost counts and ghost placements are pre-drawn; a step consumes one row.
 
 The ball follows steps 1, 2, 4 (``p_miss_ball``) and 5; its last estimate is kept indefinitely
 with its age, as :class:`~soccer_env.state.Percept` requires.
@@ -42,23 +47,47 @@ import numpy as np
 
 from soccer_env.perception.config import PerceptionConfig
 
+BLOCK = 128  # control steps of detection randomness generated at once
 _GHOST_MIN_RANGE = 0.5  # m: nearer than this a humanoid's camera sees only its own feet
 _GHOST_MAX_RANGE = 20.0  # m: beyond the pitch diagonal; caps 'unlimited' ranges
+# "r^2" of a body that casts no shadow (inactive): its shadow edge sqrt(d^2 - r^2) is ~1e150 m,
+# so no dot product exceeds it; finite, so products with a zero distance stay 0 (no NaN).
+NO_SHADOW = -1e300
 
 
-@dataclass
+@dataclass(slots=True)
 class Detections:
     """One step's output for every observer (rows) and body (columns)."""
 
     report: np.ndarray  # (n_r, n_b) bool: body is in the observer's percept (fresh or remembered)
     fresh: np.ndarray  # (n_r, n_b) bool: detected at this step
     position: np.ndarray  # (n_r, n_b) complex x + iy estimated world position (where report)
-    radius: np.ndarray  # (n_r, n_b)
+    radius: np.ndarray  # (n_r, n_b) (where report)
     velocity: np.ndarray  # (n_r, n_b) complex vx + i vy
     ghosts: list[np.ndarray]  # per observer (g, 3) rows x, y, r
     ball: np.ndarray  # (n_r, 2) last ball estimate (NaN if never seen)
     ball_visible: np.ndarray  # (n_r,) bool
     ball_age: np.ndarray  # (n_r,) s
+
+
+def run_flicker(on: np.ndarray, stay: np.ndarray, turn: np.ndarray) -> np.ndarray:
+    """States after each of ``len(stay)`` steps of two-state chains, vectorised over time.
+
+    Step ``k`` maps a chain's state to ``stay[k]`` if on, else ``turn[k]``. Where the two agree
+    the new state is forced to that value; otherwise the step holds (stay on, stay off) or
+    toggles. So the state after step ``k`` is the value forced at the latest forcing step
+    ``j <= k`` (or the initial state ``on``) flipped once per toggle in between.
+    """
+    steps = stay.shape[0]
+    forced = stay == turn
+    toggles = np.cumsum(~stay & turn, axis=0, dtype=np.int32)  # forcing steps never toggle
+    index = np.arange(steps).reshape(-1, *([1] * on.ndim))
+    last = np.maximum.accumulate(np.where(forced, index, -1), axis=0)
+    has = last >= 0
+    j = np.maximum(last, 0)
+    base = np.where(has, np.take_along_axis(stay, j, axis=0), on)
+    before = np.where(has, np.take_along_axis(toggles, j, axis=0), 0)
+    return base ^ ((toggles - before) & 1).astype(bool)
 
 
 class DetectionModel:
@@ -71,10 +100,26 @@ class DetectionModel:
         self._half_fov = config.fov / 2.0
         self._cos_half_fov = math.cos(self._half_fov)
         self._full_view = config.fov >= 2.0 * math.pi
-        self._noisy = (
-            config.detection_noise > 0.0
-            or config.detection_noise_per_m > 0.0
-            or config.velocity_noise_obstacle > 0.0
+        self._pos_noisy = config.detection_noise > 0.0 or config.detection_noise_per_m > 0.0
+        self._vel_noisy = config.velocity_noise_obstacle > 0.0
+        self._flicker = config.p_flicker_off > 0.0 or config.p_flicker_on < 1.0
+        self._memory = config.memory + 1e-9  # s; the epsilon absorbs accumulated time rounding
+        # Estimates equal the truth (no pose error of any kind, no detection noise): positions
+        # are reported bit-for-bit, not re-derived through the (identity) frame change.
+        self._exact = not (
+            self._pos_noisy
+            or self._vel_noisy
+            or config.latency_steps
+            or config.sway_lateral
+            or config.sway_heading
+            or config.pose_noise_xy
+            or config.pose_noise_theta
+            or config.bias_drift_xy
+            or config.bias_drift_theta
+            or (
+                config.relocalisation_rate
+                and (config.relocalisation_jump_xy or config.relocalisation_jump_theta)
+            )
         )
         # Poisson(lam) CDF up to where the remaining tail is below 1e-12.
         lam, k, pmf, cdf = self._lam_ghost, 0, math.exp(-self._lam_ghost), []
@@ -99,135 +144,149 @@ class DetectionModel:
             if p_on < 1.0
             else np.ones((n_robots, n_bodies), dtype=bool)
         )
-        self.last_seen = np.full((n_robots, n_bodies), -np.inf)
-        self.last_pos = np.zeros((n_robots, n_bodies), dtype=complex)
+        # Per (observer, target) last detection time and estimated position; column n_bodies
+        # is the ball, whose last estimate is kept indefinitely (NaN until first seen).
+        self._seen_at = np.full((n_robots, n_bodies + 1), -np.inf)
+        self._last = np.zeros((n_robots, n_bodies + 1), dtype=complex)
+        self._last[:, n_bodies] = np.nan + 1j * np.nan
         self.last_radius = np.zeros((n_robots, n_bodies))
-        self.ball = np.full(n_robots, np.nan + 1j * np.nan)
-        self.ball_seen = np.full(n_robots, -np.inf)
         # Observer i never sees itself (body row i); the last column is the ball.
-        self._valid_template = ~np.eye(n_robots, n_bodies + 1, dtype=bool)
+        self._not_self = ~np.eye(n_robots, n_bodies + 1, dtype=bool)
         self._ghost_range = min(c.max_range, _GHOST_MAX_RANGE)
+        self._k = BLOCK  # next row of the current block; BLOCK = exhausted
+
+    def _draw_block(self) -> None:
+        """The randomness of the next BLOCK steps, in a fixed order (deterministic per seed)."""
+        c, rng = self.config, self.rng
+        n_r, n_b, B = self.n_r, self.n_b, BLOCK
+        u = rng.random((3, B, n_r, n_b + 1))  # flicker off/on, miss
+        gate = np.empty((B, n_r, n_b + 1), dtype=bool)
+        np.greater_equal(u[2, :, :, :n_b], c.p_miss, out=gate[:, :, :n_b])
+        np.greater_equal(u[2, :, :, n_b], c.p_miss_ball, out=gate[:, :, n_b])
+        if self._flicker:
+            stay = u[0, :, :, :n_b] >= c.p_flicker_off
+            turn = u[1, :, :, :n_b] < c.p_flicker_on
+            self._chain = chain = run_flicker(self.flicker_on, stay, turn)
+            gate[:, :, :n_b] &= chain
+        else:
+            self._chain = None
+        gate &= self._not_self
+        self._gate = gate
+        if self._pos_noisy or self._vel_noisy:
+            z = rng.standard_normal((B, n_r, 2 * n_b + 1, 2)).view(complex)[..., 0]
+            self._za = c.detection_noise * z[:, :, : n_b + 1]
+            self._zb = c.detection_noise_per_m * z[:, :, : n_b + 1]
+            self._zv = c.velocity_noise_obstacle * z[:, :, n_b + 1 :]
+        if self._lam_ghost > 0.0:
+            # Poisson counts by inverting the CDF with one uniform per observer and step (exact
+            # up to the tabulated tail); placements (bearing, range) pre-drawn for every ghost.
+            counts = np.searchsorted(self._ghost_cdf, rng.random((B, n_r)), side="right")
+            per_step = counts.sum(axis=1)
+            self._ghost_counts = counts
+            self._ghost_steps = per_step.tolist()
+            self._ghost_start = np.concatenate(([0], np.cumsum(per_step))).tolist()
+            self._ghost_u = rng.random((int(per_step.sum()), 2))
+        else:
+            self._ghost_steps = [0] * B
+        self._k = 0
 
     def step(
         self,
         time: float,
-        true_pose: np.ndarray,
+        targets: np.ndarray,
+        heading_conj: np.ndarray,
         est_pose: np.ndarray,
-        bodies: np.ndarray,
+        radius: np.ndarray,
+        shadow_r2: np.ndarray,
+        active: np.ndarray | None,
         body_velocity: np.ndarray,
-        active: np.ndarray,
-        ball: np.ndarray,
     ) -> Detections:
-        # Planar vectors as complex numbers: rotations become one multiply, and the ball rides
-        # along as an extra target column (index n_b) that casts no shadow.
+        """Detections of one step.
+
+        :param targets: (n_b + 1,) complex true positions: robots (the observers), humans, ball.
+        :param heading_conj: (n_r, 1) complex ``exp(-1j * theta)`` of the observers' true
+            headings (world -> true camera frame).
+        :param est_pose: (n_r, 3) the observers' pose estimates.
+        :param radius: (n_b,) body radii; ``shadow_r2``: their squares, :data:`NO_SHADOW` where
+            a body is inactive (it then casts no shadow).
+        :param active: (n_b,) bool, or None when every body is active.
+        :param body_velocity: (n_b,) complex true world-frame velocities.
+        """
         c = self.config
-        rng = self.rng
+        if self._k >= BLOCK:
+            self._draw_block()
+        k = self._k
+        self._k = k + 1
         n_r, n_b = self.n_r, self.n_b
-        xy = np.ascontiguousarray(true_pose[:, :2], dtype=float).view(complex)[:, 0]
-        theta = true_pose[:, 2]
-        targets = np.concatenate((bodies[:, :2], ball[None, :]), dtype=float).view(complex)[:, 0]
-        rel = targets[None, :] - xy[:, None]  # (n_r, n_b + 1)
-        dist = np.abs(rel)
-        valid = self._valid_template.copy()
-        valid[:, :n_b] &= active[None, :]
-        seen = valid & (dist <= c.max_range)
+        # Every target relative to every observer, in the observer's true camera frame.
+        cam = (targets - targets[:n_r, None]) * heading_conj  # (n_r, n_b + 1)
+        dist = np.abs(cam)
+        seen = self._gate[k] & (dist <= c.max_range)  # gate: not self, flicker on, not missed
+        if active is not None:
+            seen[:, :n_b] &= active
         if not self._full_view:
             # |bearing| <= fov/2  <=>  cos(bearing) >= cos(fov/2): no angles, no wrapping.
-            forward = (rel * np.exp(-1j * theta)[:, None]).real
-            seen &= forward >= dist * self._cos_half_fov
+            seen &= cam.real >= dist * self._cos_half_fov
         if c.occlusion and n_b > 0:
             # Target j is in the shadow of nearer body k when the angle between them is below
             # asin(r_k / d_k), i.e. rel_j . rel_k > d_j * sqrt(d_k^2 - r_k^2) (observer inside
-            # k: a half-plane shadow, the sqrt clamps to 0).
+            # k: a half-plane shadow, the sqrt clamps to 0). An inactive k has a huge edge
+            # (r^2 = NO_SHADOW), the observer itself (rel_k = 0) a zero dot product: no shadow.
             d_b = dist[:, :n_b]
-            rel_b = rel[:, :n_b]
-            dot = (rel[:, :, None] * rel_b.conj()[:, None, :]).real
-            edge = np.sqrt(np.maximum(d_b * d_b - bodies[None, :, 2] ** 2, 0.0))
-            shadow = (dot > dist[:, :, None] * edge[:, None, :]) & (
-                d_b[:, None, :] < dist[:, :, None]
-            )
-            shadow &= valid[:, None, :n_b]  # inactive bodies and the observer cast no shadow
-            seen &= ~shadow.any(axis=2)
-        u = rng.random((4, n_r, n_b + 1))  # flicker off/on, miss, ghost count (column 0)
-        if c.p_flicker_off > 0.0 or c.p_flicker_on < 1.0:
-            on = self.flicker_on
-            self.flicker_on = np.where(
-                on, u[0, :, :n_b] >= c.p_flicker_off, u[1, :, :n_b] < c.p_flicker_on
-            )
-            seen[:, :n_b] &= self.flicker_on
-        if c.p_miss > 0.0:
-            seen[:, :n_b] &= u[2, :, :n_b] >= c.p_miss
-        if c.p_miss_ball > 0.0:
-            seen[:, n_b] &= u[2, :, n_b] >= c.p_miss_ball
+            edge = np.sqrt(np.maximum(d_b * d_b - shadow_r2, 0.0))
+            dot = (cam[:, :, None] * cam[:, None, :n_b].conj()).real
+            dj = dist[:, :, None]
+            shadow = (dot > dj * edge[:, None, :]) & (d_b[:, None, :] < dj)
+            seen = seen > np.logical_or.reduce(shadow, axis=2)  # seen and not shadowed
 
-        # Frame change true camera -> estimated world: p_hat = p + e + (meas - rel)
-        # + (R(dth) - 1) meas; written this way it is bit-for-bit truth when every error is zero.
-        e = np.ascontiguousarray(est_pose[:, :2], dtype=float).view(complex)[:, 0] - xy
-        # exp(i dth) is periodic: no wrapping of the heading error needed.
-        rot_m1 = (np.exp(1j * (est_pose[:, 2] - theta)) - 1.0)[:, None]
-        pos = targets[None, :] + e[:, None]
-        # One draw for position (n_b + 1 columns) and velocity (n_b columns) noise.
-        z = (
-            rng.standard_normal((n_r, 2 * n_b + 1, 2)).view(complex)[..., 0]
-            if self._noisy
-            else None
-        )
-        if c.detection_noise > 0.0 or c.detection_noise_per_m > 0.0:
-            noise = (c.detection_noise + c.detection_noise_per_m * dist) * z[:, : n_b + 1]
-            meas = rel + noise
-            pos += noise
+        if self._exact:
+            # No pose error and no detection noise: exactly the true positions and velocities.
+            pos = np.broadcast_to(targets, cam.shape)
+            vel = body_velocity
         else:
-            meas = rel
-        pos += rot_m1 * meas
-        vel = np.ascontiguousarray(body_velocity, dtype=float).view(complex)[:, 0][None, :]
-        if c.velocity_noise_obstacle > 0.0:
-            vel = vel + c.velocity_noise_obstacle * z[:, n_b + 1 :]
-        vel = vel * (1.0 + rot_m1)
+            # The measurement (camera frame, noisy) placed by the estimated pose:
+            # p_hat = x_hat + R(theta_hat) (R(theta)^T (p - x) + noise). The noise is isotropic,
+            # so drawing it in the camera frame is the same as in the world frame.
+            h_est = np.exp(1j * est_pose[:, 2])[:, None]
+            meas = cam + (self._za[k] + self._zb[k] * dist) if self._pos_noisy else cam
+            pos = est_pose[:, :2].view(complex) + h_est * meas
+            vel = body_velocity * heading_conj
+            if self._vel_noisy:
+                vel = vel + self._zv[k]
+            vel = vel * h_est
 
-        # Track memory (the updated last position is also this step's reported position).
+        # Track memory, bodies and the ball (last column) together; the updated last position
+        # is also this step's reported position.
         fresh = seen[:, :n_b]
-        self.last_seen = np.where(fresh, time, self.last_seen)
-        self.last_pos = position = np.where(fresh, pos[:, :n_b], self.last_pos)
-        self.last_radius = np.where(fresh, bodies[None, :, 2], self.last_radius)
-        # Clipped so never-seen pairs (last_seen = -inf) give no inf * 0 below.
-        age = np.minimum(time - self.last_seen, 1e9)
-        report = fresh | (age <= c.memory + 1e-9)
-        radius = (
-            self.last_radius + c.memory_inflation * age if c.memory_inflation else self.last_radius
-        )
-        velocity = np.where(fresh, vel, 0.0)
-
-        ball_seen = seen[:, n_b]
-        self.ball[ball_seen] = pos[ball_seen, n_b]
-        self.ball_seen[ball_seen] = time
-        ball_age = np.where(ball_seen, 0.0, time - self.ball_seen)
-
-        ghosts = self._ghosts(est_pose, u[3, :, 0])
+        self._seen_at = seen_at = np.where(seen, time, self._seen_at)
+        self._last = last = np.where(seen, pos, self._last)
+        self.last_radius = last_radius = np.where(fresh, radius, self.last_radius)
+        age = time - seen_at  # 0 where seen now, inf where never seen
+        report = age[:, :n_b] <= self._memory  # fresh or remembered (memory + 1e-9 > 0)
+        if c.memory_inflation:
+            last_radius = last_radius + c.memory_inflation * age[:, :n_b]
+        if self._chain is not None:
+            self.flicker_on = self._chain[k]
         return Detections(
             report=report,
             fresh=fresh,
-            position=position,
-            radius=radius,
-            velocity=velocity,
-            ghosts=ghosts,
-            ball=self.ball.view(float).reshape(n_r, 2).copy(),
-            ball_visible=ball_seen,
-            ball_age=ball_age,
+            position=last[:, :n_b],
+            radius=last_radius,
+            velocity=np.where(fresh, vel, 0.0),
+            ghosts=self._ghosts(k, est_pose) if self._ghost_steps[k] else [],
+            ball=np.ascontiguousarray(last[:, n_b]).view(float).reshape(n_r, 2),
+            ball_visible=seen[:, n_b],
+            ball_age=age[:, n_b],  # 0 when seen now, inf if never
         )
 
-    def _ghosts(self, est_pose: np.ndarray, u: np.ndarray) -> list[np.ndarray]:
+    def _ghosts(self, k: int, est_pose: np.ndarray) -> list[np.ndarray]:
+        """Per observer the (g, 3) ghost rows of step ``k`` (called only when there are any)."""
         n_r = self.n_r
-        empty = np.zeros((0, 3))
-        if self._lam_ghost <= 0.0:
-            return [empty] * n_r
-        # Poisson counts by inverting the CDF with one uniform per observer (cheaper than a
-        # generator call; exact up to the tabulated tail).
-        counts = np.searchsorted(self._ghost_cdf, u, side="right")
-        total = int(counts.sum())
-        if total == 0:
-            return [empty] * n_r
+        counts = self._ghost_counts[k]
+        a = self._ghost_start[k]
+        total = self._ghost_steps[k]
+        u = self._ghost_u[a : a + total]
         owner = np.repeat(np.arange(n_r), counts)
-        u = self.rng.random((total, 2))
         bearing = (2.0 * u[:, 0] - 1.0) * self._half_fov
         rng_ = _GHOST_MIN_RANGE + u[:, 1] * max(0.0, self._ghost_range - _GHOST_MIN_RANGE)
         # Placed in the true FOV, then expressed in the estimated world frame like any detection.
@@ -239,5 +298,4 @@ class DetectionModel:
                 np.full(total, self.config.ghost_radius),
             ]
         )
-        split = np.cumsum(counts)[:-1]
-        return np.split(rows, split)
+        return np.split(rows, np.cumsum(counts)[:-1])

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 from numbers import Real
+from typing import Any
 
 import numpy as np
 
 from soccer_env.perception.config import PerceptionConfig
-from soccer_env.perception.detection import DetectionModel, Detections
+from soccer_env.perception.detection import NO_SHADOW, DetectionModel, Detections
 from soccer_env.perception.pose import PoseEstimator
 from soccer_env.state import Percept, WorldState
 
@@ -37,8 +38,28 @@ class NoisyPerception:
         self._det = DetectionModel(self.config, self.dt)
         self._rng: np.random.Generator | None = None
         self.last: Detections | None = None
-        self.last_fresh: list[np.ndarray] = []
-        self.last_pose_error: np.ndarray | None = None
+        self._fresh_rows: list[np.ndarray] | None = []
+
+    @property
+    def last_pose_error(self) -> np.ndarray | None:
+        """The undelayed (n_r, 3) pose error added at the last step (None before any)."""
+        return self._pose.last_error() if self.last is not None else None
+
+    @property
+    def last_fresh(self) -> list[np.ndarray]:
+        """Per robot, a bool per row of its last percept's obstacles: detected at that step
+        (ghosts included), not remembered. Built on first access (a diagnostic)."""
+        if self._fresh_rows is None:
+            det, cuts = self.last, self._cuts
+            fresh_all = det.fresh[det.report]
+            rows = []
+            for i in range(len(cuts) - 1):
+                fresh = fresh_all[cuts[i] : cuts[i + 1]]
+                if det.ghosts and (g := det.ghosts[i].shape[0]):
+                    fresh = np.concatenate([fresh, np.ones(g, dtype=bool)])
+                rows.append(fresh)
+            self._fresh_rows = rows
+        return self._fresh_rows
 
     def reset(self, state: WorldState, rng: np.random.Generator) -> None:
         self._rng = rng
@@ -47,61 +68,104 @@ class NoisyPerception:
             pose_rng, det_rng = rng.spawn(2)
         except (TypeError, ValueError):  # a bit generator without a SeedSequence
             pose_rng = det_rng = rng
-        self._pose.reset(state.n_robots, pose_rng)
-        self._det.reset(state.n_robots, state.n_robots + state.n_humans, det_rng)
-        self._shape = (state.n_robots, state.n_humans)
+        n_r, n_h = state.n_robots, state.n_humans
+        n_b = n_r + n_h
+        self._pose.reset(n_r, pose_rng)
+        self._det.reset(n_r, n_b, det_rng)
+        self._shape = (n_r, n_h)
+        # Per-step buffers (internal only: nothing handed out points into them).
+        self._targets = np.empty(n_b + 1, dtype=complex)  # robots, humans, ball
+        self._bvel = np.empty(n_b, dtype=complex)
+        self._make_views()
+        self._radius_src: tuple[np.ndarray, np.ndarray] | None = None
+        self._cols = np.tile(np.arange(n_b), (n_r, 1))
+        self._empty_ghosts = np.zeros((0, 3))
+
+    def _make_views(self) -> None:
+        # Float (x, y) views of the complex buffers, written by perceive.
+        self._targets_xy = self._targets.view(float).reshape(-1, 2)
+        self._bvel_xy = self._bvel.view(float).reshape(-1, 2)
+
+    def __getstate__(self) -> dict[str, Any]:
+        d = self.__dict__.copy()
+        d.pop("_targets_xy", None)  # views do not survive pickling: rebuilt on load
+        d.pop("_bvel_xy", None)
+        return d
+
+    def __setstate__(self, d: dict[str, Any]) -> None:
+        self.__dict__.update(d)
+        if "_targets" in d:
+            self._make_views()
+
+    def _radii(self, state: WorldState) -> tuple[np.ndarray, np.ndarray]:
+        """Body radii and their squares, cached while the state's radius arrays are the same
+        objects (the world shares its read-only ones between snapshots)."""
+        src = self._radius_src
+        if src is None or src[0] is not state.robot_radius or src[1] is not state.human_radius:
+            self._radius_src = (state.robot_radius, state.human_radius)
+            self._radius = np.concatenate([state.robot_radius, state.human_radius]).astype(float)
+            self._r2 = self._radius * self._radius
+        return self._radius, self._r2
 
     def perceive(self, state: WorldState) -> list[Percept]:
         if self._rng is None:
             raise RuntimeError("NoisyPerception.perceive called before reset")
-        if (state.n_robots, state.n_humans) != self._shape:
+        n_r, n_h = self._shape
+        if state.n_robots != n_r or state.n_humans != n_h:
             # The body set changed mid-episode: restart the per-pair state rather than misindex.
             self.reset(state, self._rng)
-        est, vel, err = self._pose.step(state.time, state.robot_pose, state.robot_velocity)
+            n_r, n_h = self._shape
+        n_b = n_r + n_h
+        pose = state.robot_pose
+        heading = np.exp(1j * pose[:, 2])
+        est, vel = self._pose.step(state.time, pose, state.robot_velocity, heading)
+        txy, bxy = self._targets_xy, self._bvel_xy
+        txy[:n_r] = pose[:, :2]
+        bxy[:n_r] = state.robot_velocity[:, :2]
+        radius, r2 = self._radii(state)
+        active = None
+        if n_h:
+            txy[n_r:n_b] = state.human_position
+            bxy[n_r:] = state.human_velocity
+            h_active = state.human_active
+            if not np.logical_and.reduce(h_active):  # .all() without its Python wrapper
+                active = np.concatenate([np.ones(n_r, dtype=bool), h_active.astype(bool)])
+                r2 = np.where(active, r2, NO_SHADOW)
+        txy[n_b] = state.ball_position
         det = self._det.step(
-            state.time,
-            state.robot_pose,
-            est,
-            state.bodies(),
-            state.body_velocities(),
-            state.body_active(),
-            state.ball_position,
+            state.time, self._targets, heading.conj()[:, None], est, radius, r2, active, self._bvel
         )
         self.last = det
-        self.last_pose_error = err
         # Gather every robot's reported rows at once, then hand out contiguous slices (views):
         # per-robot fancy indexing would cost more than the whole detection model.
         mask = det.report
-        rows = np.empty((int(mask.sum()), 3))
-        rows[:, 0] = det.position.real[mask]
-        rows[:, 1] = det.position.imag[mask]
-        rows[:, 2] = det.radius[mask]
-        vrows = np.empty((rows.shape[0], 2))
-        vrows[:, 0] = det.velocity.real[mask]
-        vrows[:, 1] = det.velocity.imag[mask]
-        ids_all = np.nonzero(mask)[1]
-        fresh_all = det.fresh[mask]
-        cuts = [0, *np.cumsum(mask.sum(axis=1)).tolist()]
+        obst = np.empty((n_r, n_b, 3))
+        obst[:, :, :2] = det.position.view(float).reshape(n_r, n_b, 2)
+        obst[:, :, 2] = det.radius
+        rows = obst[mask]
+        vrows = det.velocity.view(float).reshape(n_r, n_b, 2)[mask]
+        ids_all = self._cols[mask]
         visible = det.ball_visible.tolist()
         ages = det.ball_age.tolist()
+        balls = det.ball
+        ghosts = det.ghosts
         out: list[Percept] = []
-        fresh_rows: list[np.ndarray] = []
-        for i in range(state.n_robots):
-            a, b = cuts[i], cuts[i + 1]
-            obstacles, ovel, ids, fresh = rows[a:b], vrows[a:b], ids_all[a:b], fresh_all[a:b]
-            ghosts = det.ghosts[i]
-            g = ghosts.shape[0]
-            if g:
-                obstacles = np.concatenate([obstacles, ghosts])
+        cuts = [0]
+        a = 0
+        for i, count in enumerate(np.add.reduce(mask, axis=1).tolist()):  # rows per robot
+            b = a + count
+            cuts.append(b)
+            obstacles, ovel, ids = rows[a:b], vrows[a:b], ids_all[a:b]
+            a = b
+            if ghosts and (g := ghosts[i].shape[0]):
+                obstacles = np.concatenate([obstacles, ghosts[i]])
                 ovel = np.concatenate([ovel, np.zeros((g, 2))])
                 ids = np.concatenate([ids, np.full(g, -1)])
-                fresh = np.concatenate([fresh, np.ones(g, dtype=bool)])
-            fresh_rows.append(fresh)
             out.append(
                 Percept(
                     pose=est[i],
                     velocity=vel[i],
-                    ball=det.ball[i],
+                    ball=balls[i],
                     ball_visible=visible[i],
                     ball_age=ages[i],
                     obstacles=obstacles,
@@ -109,5 +173,6 @@ class NoisyPerception:
                     obstacle_ids=ids,
                 )
             )
-        self.last_fresh = fresh_rows
+        self._cuts = cuts
+        self._fresh_rows = None
         return out

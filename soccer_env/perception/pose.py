@@ -14,15 +14,22 @@ latency and::
 The velocity estimate is the equally delayed true velocity plus white noise (an odometry/IMU-like
 signal); it deliberately does not differentiate the swaying estimate, which would give ~0.4 m/s
 of gait-frequency ripple and no information a controller could use.
+
+Implementation: nothing but the sway depends on the true state, so the bias, jumps and white
+noise are generated :data:`BLOCK` steps at a time (the OU recursion as one matrix product) and
+consumed one row per step; a step is then a handful of numpy calls.
 """
 
 from __future__ import annotations
 
+import cmath
 import math
 
 import numpy as np
 
 from soccer_env.perception.config import PerceptionConfig
+
+BLOCK = 128  # control steps of pose noise generated at once
 
 
 def wrap_angle(a: np.ndarray) -> np.ndarray:
@@ -50,64 +57,107 @@ class PoseEstimator:
         self._vel_noise = np.array([c.velocity_noise, c.velocity_noise, c.velocity_noise_omega])
         self._vel_noisy = bool(np.any(self._vel_noise))
         self._omega_gait = 2.0 * math.pi * c.step_frequency
+        self._sway = bool(c.sway_lateral or c.sway_heading)
         self._noisy = bool(
             np.any(self._bias_step)
             or np.any(self._white)
             or (self._p_jump > 0 and np.any(self._jump))
         )
+        # OU over one block as a matrix: bias[k] = decay^(k+1) bias[-1] + sum_j decay^(k-j) in[j]
+        # (lower triangular; decay^(k-j) with k - j >= 0 never overflows).
+        lag = np.arange(BLOCK)[:, None] - np.arange(BLOCK)[None, :]
+        self._ou = np.where(lag >= 0, decay ** np.maximum(lag, 0), 0.0)
+        self._ou_carry = decay ** np.arange(1, BLOCK + 1)
 
     def reset(self, n_robots: int, rng: np.random.Generator) -> None:
         self.rng = rng
         self.n = n_robots
         self.phase = rng.uniform(0.0, 2.0 * np.pi, n_robots)
+        # Sway as complex amplitudes: lateral = Im(a_lat e^{i(wt + phi)}), heading = Re(...).
+        e_phase = np.exp(1j * self.phase)
+        self._sway_lat = self.config.sway_lateral * e_phase
+        self._sway_th = self.config.sway_heading * e_phase
         self.bias = np.zeros((n_robots, 3))
-        self.jumps = 0  # relocalisation events so far (diagnostic)
-        k = self.config.latency_steps
-        self._pose_hist = np.zeros((k + 1, n_robots, 3))
-        self._vel_hist = np.zeros((k + 1, n_robots, 3))
-        self._head = 0
-        self._primed = False
+        self._jumps_before = 0  # relocalisation events in earlier blocks
+        self._jump_cum = np.zeros(BLOCK, dtype=np.int64)  # cumulative events in this block
+        self._k = BLOCK  # next row of the current block; BLOCK = exhausted
+        self._hist: list[tuple[np.ndarray, np.ndarray]] = []
+        self._last: tuple[int, np.ndarray | None, np.ndarray | None] = (0, None, None)
+        self._err = np.zeros((BLOCK, n_robots, 3))
 
-    def step(self, time: float, pose: np.ndarray, velocity: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Advance one control step; returns (estimated pose, estimated velocity, current error).
+    @property
+    def jumps(self) -> int:
+        """Relocalisation events so far (diagnostic)."""
+        k = self._k
+        return self._jumps_before + (int(self._jump_cum[k - 1]) if k else 0)
 
-        The returned error is the undelayed one added at this step (diagnostics and tests)."""
-        n = self.n
-        c = self.config
-        err = np.zeros((n, 3))
-        if c.sway_lateral or c.sway_heading:
-            arg = self._omega_gait * time + self.phase
-            lat = c.sway_lateral * np.sin(arg)
-            th = pose[:, 2]
-            err[:, 0] = -np.sin(th) * lat
-            err[:, 1] = np.cos(th) * lat
-            err[:, 2] = c.sway_heading * np.cos(arg)
-        vel = velocity.astype(float, copy=True)
-        if self._noisy or self._vel_noisy:
-            z = self.rng.standard_normal((4, n, 3))
-            if self._noisy:
-                self.bias *= self._decay
-                self.bias += self._bias_step * z[0]
-                if self._p_jump > 0.0:
-                    jump = self.rng.random(n) < self._p_jump
-                    if jump.any():
-                        self.jumps += int(jump.sum())
-                        self.bias[jump] += self._jump * z[1][jump]
-                err += self.bias + self._white * z[2]
-            if self._vel_noisy:
-                vel += self._vel_noise * z[3]
-        est = pose + err
+    def _draw_block(self) -> None:
+        """The next BLOCK steps of pose error (bias + white) and velocity noise."""
+        n, rng = self.n, self.rng
+        self._jumps_before += int(self._jump_cum[-1])
+        z = rng.standard_normal((4, BLOCK, n, 3))
+        if self._noisy:
+            innov = self._bias_step * z[0]
+            if self._p_jump > 0.0:
+                jump = rng.random((BLOCK, n)) < self._p_jump
+                innov += jump[:, :, None] * (self._jump * z[1])
+                self._jump_cum = np.cumsum(jump.sum(axis=1))
+            else:
+                self._jump_cum = np.zeros(BLOCK, dtype=np.int64)
+            bias = (self._ou @ innov.reshape(BLOCK, 3 * n)).reshape(BLOCK, n, 3)
+            bias += self._ou_carry[:, None, None] * self.bias
+            self.bias = bias[-1].copy()
+            self._err = bias + self._white * z[2]
+        else:
+            self._jump_cum = np.zeros(BLOCK, dtype=np.int64)
+            self._err = np.zeros((BLOCK, n, 3))
+        self._vnoise = self._vel_noise * z[3] if self._vel_noisy else None
+        self._k = 0
+
+    def step(
+        self, time: float, pose: np.ndarray, velocity: np.ndarray, heading: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Advance one control step; returns (estimated pose, estimated velocity).
+
+        ``heading`` may pass ``exp(1j * pose[:, 2])`` if the caller has it. The returned arrays
+        are new every step (never written afterwards). :meth:`last_error` gives the undelayed
+        error added at this step (diagnostics and tests)."""
+        if self._k >= BLOCK:
+            self._draw_block()
+        k = self._k
+        self._k = k + 1
+        est = pose + self._err[k]
+        if self._sway:
+            if heading is None:
+                heading = np.exp(1j * pose[:, 2])
+            g = cmath.exp(1j * (self._omega_gait * time))
+            # Lateral offset along the robot's left axis i * e^{i theta}; heading offset.
+            sway_xy = heading * (1j * (self._sway_lat * g).imag)
+            sway_th = (self._sway_th * g).real
+            est[:, :2] += sway_xy.view(float).reshape(-1, 2)
+            est[:, 2] += sway_th
+            self._last = (k, sway_xy, sway_th)
+        else:
+            self._last = (k, None, None)
         est[:, 2] = wrap_angle(est[:, 2])
-        if self.config.latency_steps == 0:
-            return est, vel, err
-        if not self._primed:
-            # Before the first k steps exist, the robot believes its first estimate.
-            self._pose_hist[:] = est
-            self._vel_hist[:] = vel
-            self._primed = True
-        m = self._pose_hist.shape[0]
-        self._pose_hist[self._head] = est
-        self._vel_hist[self._head] = vel
-        self._head = (self._head + 1) % m
-        # After the write, the slot at head is the oldest: exactly k steps old.
-        return self._pose_hist[self._head].copy(), self._vel_hist[self._head].copy(), err
+        vel = velocity + self._vnoise[k] if self._vel_noisy else velocity.astype(float)
+        lat = self.config.latency_steps
+        if lat == 0:
+            return est, vel
+        hist = self._hist
+        if not hist:
+            # Before the first k steps exist, the robot believes its first estimate (copies:
+            # every array is handed out once, so returned estimates never share memory).
+            hist.extend([(est.copy(), vel.copy()) for _ in range(lat)])
+        hist.append((est, vel))
+        return hist.pop(0)  # exactly k steps old
+
+    def last_error(self) -> np.ndarray:
+        """The undelayed (n, 3) error (sway + bias + white) added at the last step."""
+        k, sway_xy, sway_th = self._last
+        err = self._err[k].copy()
+        if sway_xy is not None:
+            err[:, 0] += sway_xy.real
+            err[:, 1] += sway_xy.imag
+            err[:, 2] += sway_th
+        return err

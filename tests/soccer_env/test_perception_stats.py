@@ -357,3 +357,22 @@ def test_default_noise_is_plausible() -> None:
             assert p.obstacles.shape[0] == p.obstacle_velocity.shape[0] == p.obstacle_ids.shape[0]
     errs = np.concatenate(errs)
     assert 0.01 < np.median(errs) < 0.2  # centimetres to a decimetre, not metres
+
+
+def test_vectorised_flicker_chain_equals_the_step_by_step_chain() -> None:
+    # The detection model runs the flicker chains a block of steps ahead in one vectorised pass;
+    # it must be the same chain as stepping on -> stay[k], off -> turn[k] one step at a time.
+    from soccer_env.perception.detection import run_flicker
+
+    rng = np.random.default_rng(0)
+    for trial in range(60):
+        steps = int(rng.integers(1, 200))
+        shape = (int(rng.integers(1, 5)), int(rng.integers(1, 8)))
+        p_off, p_on = (0.03, 0.3) if trial % 3 == 0 else (rng.random(), rng.random())
+        stay = rng.random((steps, *shape)) >= p_off
+        turn = rng.random((steps, *shape)) < p_on
+        on = start = rng.random(shape) < 0.5
+        expected = np.empty((steps, *shape), dtype=bool)
+        for k in range(steps):
+            on = expected[k] = np.where(on, stay[k], turn[k])
+        np.testing.assert_array_equal(run_flicker(start, stay, turn), expected)
