@@ -8,11 +8,23 @@ import numpy as np
 import pytest
 
 import soccer_env
-from scripts.evaluate import straight_action
+from soccer_env.actions import command_to_action
 from soccer_env.behaviours import HUMAN_BEHAVIOURS, ROBOT_BEHAVIOURS, HumanCommand
 from soccer_env.observation import observation_size
 from soccer_env.perception import PerfectPerception
 from soccer_env.scenarios import HumanSpec, RobotSpec, Scenario
+
+
+def straight_action(info: dict, robot_cfg: soccer_env.RobotConfig) -> np.ndarray:
+    """Turn toward the target and walk at it (avoids nothing): drives the reward tests."""
+    pose = info["estimate"]["pose"]
+    target = info["target"]
+    if target is None:  # ball never seen yet: turn on the spot to look for it
+        return command_to_action(np.array([0.0, 0.0, robot_cfg.omega_max, 0.0]), robot_cfg)
+    dx, dy = target[0] - pose[0], target[1] - pose[1]
+    bearing = (math.atan2(dy, dx) - pose[2] + math.pi) % (2 * math.pi) - math.pi
+    speed = robot_cfg.vx_max * max(0.0, math.cos(bearing)) ** 2
+    return command_to_action(np.array([speed, 0.0, 2.5 * bearing, 1.0]), robot_cfg)
 
 
 def rollout(env, seed, steps=60, action_seed=0):
