@@ -73,3 +73,44 @@ def validate_actions(
             raise ValueError(f"action for agent {agent!r} contains NaN or inf: {values}")
         out[agent] = values
     return out
+
+
+def stacked_commands(
+    actions: Mapping[str, np.ndarray], live: list[str], robot: RobotConfig
+) -> list[list[float]]:
+    """Validate the live agents' actions and convert them to SI commands, all at once (the
+    per-step hot path): per live agent ``[vx, vy, omega, kick]``, exactly
+    :func:`action_to_command`'s values.
+
+    One stacked array (shape check) and one finiteness test per agent for the common, valid
+    case; anything unusual (missing or extra keys, ragged shapes, non-numbers, NaN/inf) goes
+    through :func:`validate_actions`, which raises the per-agent ``ValueError``.
+    """
+    n = len(live)
+    values = None
+    if type(actions) is dict and len(actions) == n and n:
+        try:
+            stacked = np.array([actions[a] for a in live], dtype=float)
+        except (KeyError, TypeError, ValueError):
+            stacked = None
+        if stacked is not None and stacked.shape == (n, ACTION_DIM):
+            values = stacked.tolist()
+    if values is None:
+        checked = validate_actions(actions, live)
+        values = [checked[a] for a in live]
+    vx_max, vx_neg, vy_max, w_max = robot.vx_max, -robot.vx_min, robot.vy_max, robot.omega_max
+    isfinite = math.isfinite
+    out = []
+    for ax, ay, aw, ak in values:
+        # A sum is non-finite whenever an entry is (or, rarely, on overflow: then the checked
+        # path accepts what is finite).
+        if not isfinite(ax + ay + aw + ak):
+            validate_actions(actions, live)  # raises, naming the agent
+        # Clipping and scaling exactly as _to_command.
+        ax = -1.0 if ax < -1.0 else (1.0 if ax > 1.0 else ax)
+        ay = -1.0 if ay < -1.0 else (1.0 if ay > 1.0 else ay)
+        aw = -1.0 if aw < -1.0 else (1.0 if aw > 1.0 else aw)
+        out.append(
+            [ax * (vx_max if ax > 0 else vx_neg), ay * vy_max, aw * w_max, 1.0 if ak > 0 else 0.0]
+        )
+    return out

@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from soccer_env.actions import ACTION_DIM, _to_command, validate_actions
+from soccer_env.actions import ACTION_DIM, stacked_commands
 from soccer_env.behaviours import make_human_behaviour, make_robot_behaviour
 from soccer_env.config import EnvConfig, make_config
 from soccer_env.info import agent_info, agent_infos, other_bodies, perfect_percepts, robot_info
@@ -17,7 +17,7 @@ from soccer_env.metrics import EpisodeMetrics
 from soccer_env.observation import ObservationBuilder, clip_unit
 from soccer_env.perception import PerfectPerception, make_perception
 from soccer_env.render import Overlay
-from soccer_env.rewards import gotoball_terms, match_terms, zero_terms
+from soccer_env.rewards import gotoball_step, match_step, zero_terms
 from soccer_env.scenarios import Scenario, resolve_scenario, sample_start
 from soccer_env.state import Percept, WorldState
 from soccer_env.world import World
@@ -164,6 +164,9 @@ class SoccerParallelEnv(ParallelEnv):
         self._team_sign_l = self._team_sign.tolist()
         n_bodies = len(sc.robots) + len(sc.humans)
         self._others = [np.delete(np.arange(n_bodies), i) for i in range(len(sc.robots))]
+        mat = np.array(self._others, dtype=np.intp)  # (n_r, n_b - 1): all bodies active
+        self._others_mat: np.ndarray | None = mat if mat.ndim == 2 else None
+        self._gather: np.ndarray | None = None
         self._gotoball = cfg.task.kind == "gotoball"
         geometry = cfg.field.geometry
         self._goals = [geometry.opponent_goal(t) for t in self.robot_teams]
@@ -237,10 +240,12 @@ class SoccerParallelEnv(ParallelEnv):
         self._steps = 0
         self._observe_world()
         self._metrics.reset(state, self.robot_teams)
-        self._prev_gap = self._metrics.update(state, self.world.collisions)
-        self._prev_ball_goal = self._ball_to_goal(state)
-        self._prev_collisions = np.zeros(len(self.robot_names), dtype=np.int64)
-        self._reached = self._prev_gap <= cfg.robot.reach_distance
+        # Per-robot step-to-step quantities as lists: the step works on them with scalars.
+        self._prev_gap = self._metrics.update(state, self.world.collisions).tolist()
+        self._prev_ball_goal = self._ball_to_goal(state).tolist()
+        self._prev_collisions = [0] * len(self.robot_names)
+        reach = cfg.robot.reach_distance
+        self._reached = [g <= reach for g in self._prev_gap]
         self.overlay.clear()
         idx = [self._index[a] for a in self.agents]
         observations = self._observe_agents(self.agents, idx)
@@ -265,13 +270,16 @@ class SoccerParallelEnv(ParallelEnv):
     ]:
         if self.world is None:
             raise RuntimeError("call reset() before step()")
-        acts = validate_actions(actions, self.agents)
+        live = self.agents
+        index = self._index
+        idx = [index[a] for a in live]
         world, state, cfg = self.world, self._state, self.config
+        rows = stacked_commands(actions, live, cfg.robot)
         dt = self.control_dt
         n = len(self.robot_names)
         cmd = [[0.0, 0.0, 0.0, 0.0] for _ in range(n)]
-        for agent, a in acts.items():
-            cmd[self._index[agent]] = _to_command(a, cfg.robot)
+        for i, row in zip(idx, rows, strict=True):
+            cmd[i] = row
         for i, beh in self._robot_behaviours.items():
             # A scripted behaviour must not crash the loop: non-finite commands become zero.
             c = np.asarray(beh.act(i, state, self._percepts[i], dt), dtype=float).reshape(-1)
@@ -283,7 +291,11 @@ class SoccerParallelEnv(ParallelEnv):
             teleport: list[np.ndarray | None] = []
             for j, beh in enumerate(self._human_behaviours):
                 hc = beh.act(j, state, dt)
-                v = np.asarray(hc.velocity, dtype=float).reshape(2).tolist()
+                v = hc.velocity
+                if type(v) is np.ndarray and v.shape == (2,) and v.dtype.kind == "f":
+                    v = v.tolist()
+                else:
+                    v = np.asarray(v, dtype=float).reshape(2).tolist()
                 hv.append([x if math.isfinite(x) else 0.0 for x in v])
                 active.append(bool(hc.active))
                 teleport.append(hc.teleport)
@@ -309,55 +321,47 @@ class SoccerParallelEnv(ParallelEnv):
                 world.drop_ball_in()
 
         state = self._observe_world()
-        bodies, _, active = self._bodies()
-        gap = self._metrics.update(state, world.collisions, bodies, active)
+        bodies, _, active = self._bodies_cache
+        gap_l = self._metrics.update(state, world.collisions, bodies, active).tolist()
         self._steps += 1
-        total_coll = world.collisions.sum(axis=1)
-        new_coll = total_coll - self._prev_collisions
+        total_coll = np.add.reduce(world.collisions, 1).tolist()
+        new_coll_l = [t - p for t, p in zip(total_coll, self._prev_collisions, strict=True)]
         self._prev_collisions = total_coll
-        reached_now = (gap <= cfg.robot.reach_distance) & ~self._reached
-        self._reached |= reached_now
-        ball_goal = self._ball_to_goal(state)
-        truncated_all = bool(self._steps >= self.max_steps)
+        reach = cfg.robot.reach_distance
+        reached_l = self._reached
+        reached_now_l = [g <= reach and not r for g, r in zip(gap_l, reached_l, strict=True)]
+        reached_l = self._reached = [r or g for r, g in zip(reached_l, reached_now_l, strict=True)]
+        truncated_all = self._steps >= self.max_steps
         task = cfg.task
 
-        rewards, terms, truncs = {}, {}, {}
-        new_coll_l = new_coll.tolist()
-        gap_l, prev_gap_l = gap.tolist(), self._prev_gap.tolist()
-        ball_goal_l, prev_ball_goal_l = ball_goal.tolist(), self._prev_ball_goal.tolist()
-        reached_l, reached_now_l = self._reached.tolist(), reached_now.tolist()
-        live = self.agents
-        index = self._index
-        idx = [index[a] for a in live]
-        terms_list = []
-        for agent, i in zip(live, idx, strict=True):
-            if self._gotoball:
-                terms_i = gotoball_terms(
-                    task, prev_gap_l[i], gap_l[i], new_coll_l[i], reached_now_l[i]
-                )
-                terminated = reached_l[i]
-            else:
-                terms_i = match_terms(
-                    task,
-                    self.robot_teams[i],
-                    goal_for,
-                    prev_ball_goal_l[i],
-                    ball_goal_l[i],
-                    new_coll_l[i],
-                )
-                terminated = goal_for is not None and task.end_on_goal
-            terminated = terminated or ball_out_end
-            rewards[agent] = float(sum(terms_i.values()))
-            terms[agent] = terminated
-            truncs[agent] = truncated_all and not terminated
-            terms_list.append(terms_i)
+        if self._gotoball:
+            ball_goal_l = self._prev_ball_goal  # unused by gotoball: carried unchanged
+            rewards, terms_list = gotoball_step(
+                task, live, idx, self._prev_gap, gap_l, new_coll_l, reached_now_l
+            )
+            terms = {a: reached_l[i] or ball_out_end for a, i in zip(live, idx, strict=True)}
+        else:
+            ball_goal_l = self._ball_to_goal(state).tolist()
+            rewards, terms_list = match_step(
+                task,
+                live,
+                idx,
+                self.robot_teams,
+                goal_for,
+                self._prev_ball_goal,
+                ball_goal_l,
+                new_coll_l,
+            )
+            terminated = (goal_for is not None and task.end_on_goal) or ball_out_end
+            terms = dict.fromkeys(live, terminated)
+        truncs = {a: truncated_all and not t for a, t in terms.items()}
         observations = self._observe_agents(live, idx)
         infos = self._infos(live, idx, terms_list)
         for agent, i in zip(live, idx, strict=True):
             if terms[agent] or truncated_all:
                 infos[agent]["episode_metrics"] = self._metrics.result(i, self._success(i))
-        self._prev_gap = gap
-        self._prev_ball_goal = ball_goal
+        self._prev_gap = gap_l
+        self._prev_ball_goal = ball_goal_l
         self.agents = [a for a in self.agents if not (terms[a] or truncs[a])]
         if self.render_mode == "human":
             self.render()
@@ -413,6 +417,7 @@ class SoccerParallelEnv(ParallelEnv):
             self._robot_info,
             None if self._gotoball else self._goals,
             reward_terms,
+            self._gather,
         )
 
     def _observe_world(self) -> WorldState:
@@ -421,13 +426,15 @@ class SoccerParallelEnv(ParallelEnv):
         state, bodies, bvel, active = self.world.snapshot()
         self._state = state
         self._bodies_cache = (bodies, bvel, active)
-        if active.all():
-            others = self._others
+        if np.logical_and.reduce(active):
+            others, gather = self._others, self._others_mat
         else:
             others = [other_bodies(i, active, self._others) for i in range(state.n_robots)]
+            gather = None
         self._others_now = others
+        self._gather = gather
         if type(self._perception) is PerfectPerception:
-            self._percepts = perfect_percepts(state, bodies, bvel, others)
+            self._percepts = perfect_percepts(state, bodies, bvel, others, gather)
         else:
             self._percepts = self._perception.perceive(state)
         return state

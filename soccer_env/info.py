@@ -43,15 +43,36 @@ def other_bodies(i: int, active: np.ndarray, all_others: list[np.ndarray]) -> np
 
 
 def perfect_percepts(
-    state: WorldState, bodies: np.ndarray, bvel: np.ndarray, others: list[np.ndarray]
+    state: WorldState,
+    bodies: np.ndarray,
+    bvel: np.ndarray,
+    others: list[np.ndarray],
+    gather: np.ndarray | None = None,
 ) -> list[Percept]:
     """Exactly :class:`~soccer_env.perception.PerfectPerception`'s output, but from the world
     snapshot's arrays and precomputed indices (``others[i]``: rows seen by robot ``i``). The
     ground-truth setting is the one the throughput benchmark runs; tests check the equality.
-    Each percept gets its own rows of per-step copies (no memory shared between percepts)."""
+    Each percept gets its own rows of per-step copies (no memory shared between percepts).
+    ``gather``: ``np.array(others)`` when every robot sees equally many rows (all active): the
+    obstacle rows are then gathered for every robot at once."""
     pose, vel = state.robot_pose.copy(), state.robot_velocity.copy()
     ball = np.empty((len(others), 2))
     ball[:] = state.ball_position  # one row per percept
+    if gather is not None:
+        obst, ovel, ids_all = bodies[gather], bvel[gather], gather.copy()
+        return [
+            Percept(
+                pose=pose[i],
+                velocity=vel[i],
+                ball=ball[i],
+                ball_visible=True,
+                ball_age=0.0,
+                obstacles=obst[i],
+                obstacle_velocity=ovel[i],
+                obstacle_ids=ids_all[i],
+            )
+            for i in range(len(others))
+        ]
     return [
         Percept(
             pose=pose[i],
@@ -124,10 +145,12 @@ def agent_infos(
     statics: dict[str, dict[str, Any]],
     goals: list[np.ndarray] | None,
     reward_terms: list[dict[str, float]],
+    gather: np.ndarray | None = None,
 ) -> dict[str, dict[str, Any]]:
     """:func:`agent_info` for several agents at once (the per-step hot path): the same dicts,
     with the arrays every agent needs gathered once. ``others[i]``: rows robot ``i`` sees in
-    truth (from :func:`other_bodies`); ``goals``: per robot, or None for gotoball."""
+    truth (from :func:`other_bodies`); ``goals``: per robot, or None for gotoball; ``gather``:
+    ``np.array(others)`` when all rows have one length (every body active), else None."""
     # One copy of the ground truth per step; agents get disjoint rows (new every call).
     pose, vel = state.robot_pose.copy(), state.robot_velocity.copy()
     balls = np.empty((len(agents), 2, 2))  # per agent: true ball position and velocity
@@ -135,6 +158,8 @@ def agent_infos(
     balls[:, 1] = state.ball_velocity
     time = float(state.time)
     isfinite = math.isfinite
+    if gather is not None:  # every robot's true obstacles in two gathers (disjoint rows)
+        t_obst, t_ovel = bodies[gather], bvel[gather]
     out = {}
     for n, (agent, i, terms) in enumerate(zip(agents, indices, reward_terms, strict=True)):
         p = percepts[i]
@@ -149,7 +174,11 @@ def agent_infos(
         static = statics[agent]
         robot = static.copy()
         robot["limits"] = static["limits"].copy()
-        ids = others[i]
+        if gather is not None:
+            truth_obst, truth_ovel = t_obst[i], t_ovel[i]
+        else:
+            ids = others[i]
+            truth_obst, truth_ovel = bodies[ids], bvel[ids]
         out[agent] = {
             "estimate": {
                 "pose": p.pose,
@@ -165,8 +194,8 @@ def agent_infos(
                 "velocity": vel[i],
                 "ball": balls[n, 0],
                 "ball_velocity": balls[n, 1],
-                "obstacles": bodies[ids],
-                "obstacle_velocity": bvel[ids],
+                "obstacles": truth_obst,
+                "obstacle_velocity": truth_ovel,
             },
             "robot": robot,
             "target": target,

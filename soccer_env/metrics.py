@@ -46,7 +46,7 @@ class EpisodeMetrics:
         n = state.n_robots
         self.teams = teams
         self.prev_xy = state.robot_pose[:, :2].copy()
-        self._diag = np.arange(n)
+        self._self_inf: np.ndarray | None = None  # (n, n_bodies): inf where a robot is itself
         self.path_length = np.zeros(n)
         self.min_clearance = clearances(state)
         self.time_to_ball: list[float | None] = [None] * n
@@ -81,16 +81,24 @@ class EpisodeMetrics:
         pts[nb] = state.ball_position
         pts[nb + 1 :] = self.prev_xy
         diff = xy[:, None, :] - pts[None, :, :]
-        dist = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
-        self.path_length += dist[self._diag, self._diag + (nb + 1)]
+        sq = diff * diff
+        # dx^2 + dy^2 as two ufunc calls: the same sums as einsum("ijk,ijk->ij"), without its
+        # subscript parsing (this runs every step).
+        dist = np.sqrt(sq[:, :, 0] + sq[:, :, 1])
+        self.path_length += dist[:, nb + 1 :].diagonal()
         self.prev_xy = xy
-        gap = dist[:, :nb] - bodies[:, 2]
-        gap.flat[:: nb + 1] = np.inf  # a robot is not its own obstacle
-        if not active.all():
+        self_inf = self._self_inf
+        if self_inf is None or self_inf.shape != (n, nb):
+            self_inf = self._self_inf = np.where(np.eye(n, nb, dtype=bool), np.inf, 0.0)
+        # d - r, and inf where a robot is its own obstacle (inf - r = inf; 0 - r = -r exactly).
+        gap = dist[:, :nb] + (self_inf - bodies[:, 2])
+        if not np.logical_and.reduce(active):
             gap[:, ~active] = np.inf
         if nb > 1:
             np.minimum(
-                self.min_clearance, gap.min(axis=1) - state.robot_radius, out=self.min_clearance
+                self.min_clearance,
+                np.minimum.reduce(gap, 1) - state.robot_radius,
+                out=self.min_clearance,
             )
         self.collisions = collisions.copy()
         ball = dist[:, nb] - state.robot_radius - self.ball_radius

@@ -35,6 +35,7 @@ BODY_FEATURES = 6
 BALL_AGE_SCALE = 5.0  # s
 RADIUS_SCALE = 1.0  # m
 REL_SPEED_SCALE = 2.0  # m/s
+_ZEROS = [0.0] * (BODY_FEATURES * 64)  # padding source for the empty body slots
 
 
 def observation_size(n_bodies: int) -> int:
@@ -82,24 +83,31 @@ class ObservationBuilder:
         out += (1.0 if percept.ball_visible else 0.0, min(percept.ball_age / BALL_AGE_SCALE, 1.0))
         k = self.k
         if k:
-            rows = []
-            for (ox, oy, r), (ovx, ovy) in zip(
-                percept.obstacles.tolist(), percept.obstacle_velocity.tolist(), strict=True
-            ):
-                dx, dy = ox - x, oy - y
-                rows.append((dx * dx + dy * dy, dx, dy, r, ovx - vx, ovy - vy))
-            rows.sort()
-            for _, dx, dy, r, dvx, dvy in rows[:k]:
-                out += (
-                    (c * dx + s * dy) * inv,
-                    (-s * dx + c * dy) * inv,
-                    r / RADIUS_SCALE,
-                    (c * dvx + s * dvy) / REL_SPEED_SCALE,
-                    (-s * dvx + c * dvy) / REL_SPEED_SCALE,
-                    1.0,
-                )
-            out += [0.0] * (BODY_FEATURES * (k - min(k, len(rows))))
-        dx, dy = float(target[0]) - x, float(target[1]) - y
+            obstacles = percept.obstacles
+            n_rows = len(obstacles)
+            if n_rows:
+                rows = []
+                for (ox, oy, r), (ovx, ovy) in zip(
+                    obstacles.tolist(), percept.obstacle_velocity.tolist(), strict=True
+                ):
+                    dx, dy = ox - x, oy - y
+                    rows.append((dx * dx + dy * dy, dx, dy, r, ovx - vx, ovy - vy))
+                if n_rows > 1:
+                    rows.sort()
+                rscale, vscale = RADIUS_SCALE, REL_SPEED_SCALE
+                for _, dx, dy, r, dvx, dvy in rows[:k] if n_rows > k else rows:
+                    out += (
+                        (c * dx + s * dy) * inv,
+                        (-s * dx + c * dy) * inv,
+                        r / rscale,
+                        (c * dvx + s * dvy) / vscale,
+                        (-s * dvx + c * dvy) / vscale,
+                        1.0,
+                    )
+            if n_rows < k:
+                out += _ZEROS[: BODY_FEATURES * (k - n_rows)]
+        t = target.tolist() if type(target) is np.ndarray else target
+        dx, dy = float(t[0]) - x, float(t[1]) - y
         out += ((c * dx + s * dy) * inv, (-s * dx + c * dy) * inv, team_sign, time_left)
         return out
 

@@ -50,3 +50,60 @@ def zero_terms(kind: str) -> dict[str, float]:
         else ("goal", "ball_progress", "collision", "time")
     )
     return dict.fromkeys(keys, 0.0)
+
+
+def gotoball_step(
+    task: TaskConfig,
+    agents: list[str],
+    idx: list[int],
+    prev_gap: list[float],
+    gap: list[float],
+    new_collisions: list[int],
+    reached_now: list[bool],
+) -> tuple[dict[str, float], list[dict[str, float]]]:
+    """:func:`gotoball_terms` for several agents at once (robot-indexed lists): the summed
+    reward per agent and the term dicts, in ``agents`` order (the per-step hot path)."""
+    weight, penalty = task.progress_weight, -task.collision_penalty
+    time_term, bonus = -task.time_penalty, task.success_bonus
+    rewards, terms = {}, []
+    for agent, i in zip(agents, idx, strict=True):
+        progress = weight * (prev_gap[i] - gap[i])
+        collision = penalty * new_collisions[i]
+        success = bonus if reached_now[i] else 0.0
+        terms.append(
+            {"progress": progress, "collision": collision, "time": time_term, "success": success}
+        )
+        # The same additions, in the same order, as sum() over the dict's values.
+        rewards[agent] = float(0.0 + progress + collision + time_term + success)
+    return rewards, terms
+
+
+def match_step(
+    task: TaskConfig,
+    agents: list[str],
+    idx: list[int],
+    teams: tuple[str, ...],
+    goal_for: str | None,
+    prev_ball_to_goal: list[float],
+    ball_to_goal: list[float],
+    new_collisions: list[int],
+) -> tuple[dict[str, float], list[dict[str, float]]]:
+    """:func:`match_terms` for several agents at once (robot-indexed lists), like
+    :func:`gotoball_step`."""
+    weight, penalty, time_term = (
+        task.ball_progress_weight,
+        -task.collision_penalty,
+        -task.time_penalty,
+    )
+    rewards, terms = {}, []
+    for agent, i in zip(agents, idx, strict=True):
+        goal = 0.0
+        if goal_for is not None:
+            goal = task.goal_reward if goal_for == teams[i] else -task.goal_reward
+        progress = weight * (prev_ball_to_goal[i] - ball_to_goal[i])
+        collision = penalty * new_collisions[i]
+        terms.append(
+            {"goal": goal, "ball_progress": progress, "collision": collision, "time": time_term}
+        )
+        rewards[agent] = float(0.0 + goal + progress + collision + time_term)
+    return rewards, terms

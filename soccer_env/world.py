@@ -174,6 +174,8 @@ class World:
             self.human_shapes.append(shape)
             self._shape_human[shape] = j
         self.human_active = np.ones(self.n_humans, dtype=bool)
+        self._n_inactive = 0  # humans off the pitch (kept with human_active)
+        self._all_active = np.ones(self.n_robots + self.n_humans, dtype=bool)
 
         p = self.physics
         moment = pymunk.moment_for_circle(p.ball_mass, 0.0, p.ball_radius)
@@ -243,6 +245,7 @@ class World:
         else:
             self.space.remove(body, shape)
         self.human_active[j] = active
+        self._n_inactive += -1 if active else 1
 
     def command_humans(
         self,
@@ -325,29 +328,42 @@ class World:
         decel = self.physics.ball_rolling_decel
         damping = self.physics.ball_damping
         sx, sy, sw = (self.limits.a_max * dt).tolist()
-        cmd = self.command
-        vb = self.v_body
         cos, sin = math.cos, math.sin
+        substeps = self.substeps
+        # Nothing in the physics feeds back into the rate limiter within a control step (it
+        # starts from the measured motion in command_robots), and headings integrate exactly as
+        # pymunk does (a += w dt; an infinite moment means contacts never change w). So every
+        # substep's drive velocities are computed first, robot by robot, with scalars; the
+        # substep loop then only applies them, slows the ball and steps the space.
+        plans = []
+        angles = self._angles
+        for k, (v, c) in enumerate(zip(self.v_body, self.command, strict=True)):
+            vx, vy, w = v
+            cx, cy, cw = c
+            th = angles[k]
+            plan = []
+            for _ in range(substeps):
+                d = cx - vx
+                vx += sx if d > sx else (-sx if d < -sx else d)
+                d = cy - vy
+                vy += sy if d > sy else (-sy if d < -sy else d)
+                d = cw - w
+                w += sw if d > sw else (-sw if d < -sw else d)
+                co, si = cos(th), sin(th)
+                plan.append(((co * vx - si * vy, si * vx + co * vy), w))
+                th = th + w * dt
+            v[0], v[1], v[2] = vx, vy, w
+            angles[k] = th
+            plans.append(plan)
         step = self._space_step
         set_vel, set_w, get_vel = _set_vel, _set_w, _get_vel
-        # Headings integrate exactly as pymunk does (a += w dt; an infinite moment means contacts
-        # never change w), so they are tracked here instead of read back every substep.
-        angles = self._angles
-        controls = self._control_handles
+        drives = list(zip(robots, self._control_handles, plans, strict=True))
         contacts = self.contacts
-        for _ in range(self.substeps):
-            for k, (b, ctl, v, c) in enumerate(zip(robots, controls, vb, cmd, strict=True)):
-                d = c[0] - v[0]
-                v[0] += sx if d > sx else (-sx if d < -sx else d)
-                d = c[1] - v[1]
-                v[1] += sy if d > sy else (-sy if d < -sy else d)
-                d = c[2] - v[2]
-                v[2] += sw if d > sw else (-sw if d < -sw else d)
-                th = angles[k]
-                co, si = cos(th), sin(th)
-                set_vel(ctl, (co * v[0] - si * v[1], si * v[0] + co * v[1]))
-                set_w(b, v[2])
-                angles[k] = th + v[2] * dt
+        for n in range(substeps):
+            for b, ctl, plan in drives:
+                vel, w = plan[n]
+                set_vel(ctl, vel)
+                set_w(b, w)
             bv = get_vel(ball)
             vx, vy = bv.x, bv.y
             speed = math.hypot(vx, vy)
@@ -411,7 +427,7 @@ class World:
         arr = np.array(flat)
         rows = arr[: 6 * (nr + nh)].reshape(nr + nh, 6)
         active = self.human_active.copy()
-        if not active.all():
+        if self._n_inactive:
             rows[nr:][~active, 3:5] = 0.0
         ball = arr[6 * (nr + nh) :]
         state = WorldState(
@@ -432,8 +448,9 @@ class World:
         bodies = np.empty((nr + nh, 3))
         bodies[:, :2] = rows[:, :2]
         bodies[:, 2] = self._body_radius
-        body_active = np.ones(nr + nh, dtype=bool)
-        body_active[nr:] = active
+        body_active = self._all_active.copy()
+        if self._n_inactive:
+            body_active[nr:] = active
         return state, bodies, rows[:, 3:5].copy(), body_active
 
     def __getstate__(self) -> dict[str, Any]:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import soccer_env
-from soccer_env.actions import action_to_command, command_to_action
+from soccer_env.actions import action_to_command, command_to_action, stacked_commands
 from soccer_env.config import RobotConfig
 
 CFG = RobotConfig()
@@ -77,3 +77,36 @@ def test_unknown_and_missing_agents(env):
     del acts["red_1"]
     with pytest.raises(ValueError, match="missing action for agent 'red_1'"):
         env.step(acts)
+
+
+def test_stacked_commands_equal_per_agent_conversion():
+    # The batched hot path must give action_to_command's values bit for bit, for every kind of
+    # input the per-agent path accepts (float32/float64 arrays, lists, out of range, -0.0).
+    rng = np.random.default_rng(4)
+    live = ["blue_0", "blue_1", "red_0"]
+    for _ in range(200):
+        acts = {
+            a: rng.uniform(-1.5, 1.5, 4).astype(rng.choice([np.float32, np.float64])) for a in live
+        }
+        acts["red_0"] = [-0.0, 0.0, 3.0, -2.0]
+        got = stacked_commands(acts, live, CFG)
+        want = [action_to_command(acts[a], CFG).tolist() for a in live]
+        assert got == want
+    assert stacked_commands({}, [], CFG) == []
+
+
+@pytest.mark.parametrize(
+    ("value", "needle"),
+    [
+        (np.array([0.0, 0.0, -np.inf, 0.0]), "agent 'red_0' contains NaN or inf"),
+        (np.zeros((4, 1)), "agent 'red_0' must have shape (4,)"),
+        ([[0.0, 1.0], [0.0, 1.0]], "agent 'red_0' must have shape (4,)"),
+        (None, "agent 'red_0'"),
+    ],
+)
+def test_stacked_commands_fall_back_to_named_errors(value, needle):
+    live = ["blue_0", "red_0"]
+    acts = {"blue_0": np.zeros(4), "red_0": value}
+    with pytest.raises(ValueError) as err:
+        stacked_commands(acts, live, CFG)
+    assert needle in str(err.value)
