@@ -15,6 +15,7 @@ while anything reaching more than ``tol`` inside is a crossing. Float round-off 
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -56,6 +57,21 @@ class Polygons:
         return self.centers @ self.normals.T + self.apothems[:, None]
 
 
+@functools.lru_cache(maxsize=64)
+def unit_polygon(n_sides: int, phase: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Read-only ``(unit, normals)``, each (n, 2): vertex directions ``(cos, sin)(phase + 2πk/n)``
+    and the shared outward edge normals. Cached: every planner call with one config reuses them.
+    """
+    k = np.arange(n_sides)
+    vert_ang = phase + 2.0 * math.pi * k / n_sides
+    norm_ang = phase + math.pi * (2 * k + 1) / n_sides
+    unit = np.stack([np.cos(vert_ang), np.sin(vert_ang)], axis=1)
+    normals = np.stack([np.cos(norm_ang), np.sin(norm_ang)], axis=1)
+    unit.flags.writeable = False
+    normals.flags.writeable = False
+    return unit, normals
+
+
 def regular_polygons(
     circles: np.ndarray, n_sides: int, inflation: float = 0.0, phase: float = 0.0
 ) -> Polygons:
@@ -67,14 +83,10 @@ def regular_polygons(
     :param phase: rotation of vertex 0 [rad].
     """
     circles = np.asarray(circles, dtype=float).reshape(-1, 3)
-    k = np.arange(n_sides)
-    vert_ang = phase + 2.0 * math.pi * k / n_sides
-    norm_ang = phase + math.pi * (2 * k + 1) / n_sides
+    unit, normals = unit_polygon(int(n_sides), float(phase))
     apothems = circles[:, 2] + inflation
     circum = apothems / math.cos(math.pi / n_sides)
-    unit = np.stack([np.cos(vert_ang), np.sin(vert_ang)], axis=1)
     vertices = circles[:, None, :2] + circum[:, None, None] * unit[None]
-    normals = np.stack([np.cos(norm_ang), np.sin(norm_ang)], axis=1)
     return Polygons(circles[:, :2].copy(), apothems, vertices, normals)
 
 

@@ -11,9 +11,11 @@ from planners.davg.active_region import active_obstacles
 from planners.davg.config import DAVGConfig
 from planners.davg.search import augmented_search
 from planners.davg.visibility import build_graph, unit
-from planners.geometry import regular_polygons, wrap_angle
+from planners.geometry import Polygons, unit_polygon, wrap_angle
 
 #: Values of :attr:`Path.status`.
+_TWO_PI = 2.0 * math.pi
+
 STATUSES = ("ok", "start_inside", "goal_inside", "start_and_goal_inside", "unreachable", "trivial")
 
 
@@ -58,15 +60,26 @@ class Path:
 def path_measures(
     waypoints: np.ndarray, start_heading: float, goal_heading: float | None
 ) -> tuple[float, float]:
-    """Length [m] and total turning [rad] of a polygonal path, zero-length segments skipped."""
-    seg = np.diff(np.asarray(waypoints, dtype=float), axis=0)
-    lens = np.hypot(seg[:, 0], seg[:, 1])
-    seg = seg[lens > 0.0]
-    headings = np.concatenate([[start_heading], np.arctan2(seg[:, 1], seg[:, 0])])
+    """Length [m] and total turning [rad] of a polygonal path, zero-length segments skipped.
+
+    Plain Python floats: a path has a handful of corners, where numpy calls cost more than maths.
+    """
+    pts = np.asarray(waypoints, dtype=float).tolist()
+    length = 0.0
+    turning = 0.0
+    prev = start_heading
+    x0, y0 = pts[0]
+    for x1, y1 in pts[1:]:
+        seg = math.hypot(x1 - x0, y1 - y0)
+        if seg > 0.0:
+            length += seg
+            heading = math.atan2(y1 - y0, x1 - x0)
+            turning += abs(math.remainder(heading - prev, _TWO_PI))
+            prev = heading
+        x0, y0 = x1, y1
     if goal_heading is not None:
-        headings = np.append(headings, goal_heading)
-    turning = float(np.sum(np.abs(wrap_angle(np.diff(headings))))) if headings.size > 1 else 0.0
-    return float(lens.sum()), turning
+        turning += abs(math.remainder(goal_heading - prev, _TWO_PI))
+    return length, turning
 
 
 class DAVGPlanner:
@@ -82,6 +95,9 @@ class DAVGPlanner:
         self.config = DAVGConfig() if config is None else config
         if not isinstance(self.config, DAVGConfig):
             raise ValueError(f"config must be a DAVGConfig, got {type(self.config).__name__}")
+        # The unit polygon (vertex directions, shared normals) depends only on the config.
+        self._unit, self._normals = unit_polygon(self.config.n_sides, float(self.config.phase))
+        self._cos = math.cos(math.pi / self.config.n_sides)
 
     def plan(
         self,
@@ -101,37 +117,45 @@ class DAVGPlanner:
             argument).
         """
         cfg = self.config
-        s = _vector(start, "start", (3,))
+        sx, sy, theta = _vector(start, "start", (3,))
         g = _vector(goal, "goal", (2, 3))
         obs = _obstacles(obstacles)
-        sxy, gxy = s[:2], g[:2]
-        theta = float(s[2])
-        goal_heading = float(g[2]) if g.size == 3 else None
-        if math.hypot(*(gxy - sxy)) <= cfg.tolerance:
+        gx, gy = g[0], g[1]
+        goal_heading = g[2] if len(g) == 3 else None
+        w = cfg.turn_weight
+        dist = math.hypot(gx - sx, gy - sy)
+        if dist <= cfg.tolerance:
             # The S→G direction is round-off here, so only the turn to the goal heading counts.
-            waypoints = np.array([sxy, gxy])
-            length = math.hypot(*(gxy - sxy))
+            waypoints = np.array([[sx, sy], [gx, gy]])
             turn = 0.0 if goal_heading is None else abs(wrap_angle(goal_heading - theta))
-            cost = length + cfg.turn_weight * turn
-            return Path(waypoints, cost, length, turn, "trivial", np.zeros(0, dtype=np.intp))
-        polys = regular_polygons(obs, cfg.n_sides, cfg.inflation, cfg.phase)
+            return Path(waypoints, dist + w * turn, dist, turn, "trivial", _no_obstacles())
+        sxy, gxy = np.array([sx, sy]), np.array([gx, gy])
         if cfg.active_region and obs.shape[0]:
-            active, _ = active_obstacles(sxy, gxy, polys, cfg.tolerance)
+            apothems = obs[:, 2] + cfg.inflation
+            active, _ = active_obstacles(
+                sxy, gxy, obs[:, :2], apothems, self._normals, cfg.tolerance
+            )
         else:
             active = np.arange(obs.shape[0])
+        if active.size == 0:
+            # No obstacle meets the S–G segment (or there are none): the graph would be S, G and
+            # the one edge S→G, so skip building and searching it.
+            waypoints = np.array([[sx, sy], [gx, gy]])
+            length, turning = path_measures(waypoints, theta, goal_heading)
+            return Path(waypoints, length + w * turning, length, turning, "ok", _no_obstacles())
         coming = unit(goal_heading + math.pi) if goal_heading is not None else _dir(gxy, sxy)
         graph = build_graph(
             sxy,
             gxy,
             unit(theta),
             coming,
-            polys.subset(active),
+            self._polygons(obs[active] if active.size < obs.shape[0] else obs),
             cfg.tolerance,
             cfg.prune_tangents,
         )
-        found = augmented_search(graph, theta, goal_heading, cfg.turn_weight)
+        found = augmented_search(graph, theta, goal_heading, w)
         if found is None:
-            waypoints = np.array([sxy, gxy])
+            waypoints = np.array([[sx, sy], [gx, gy]])
             status = "unreachable"
         else:
             waypoints = graph.points[found[0]]
@@ -142,8 +166,19 @@ class DAVGPlanner:
                 (True, True): "start_and_goal_inside",
             }[(graph.start_inside, graph.goal_inside)]
         length, turning = path_measures(waypoints, theta, goal_heading)
-        cost = length + cfg.turn_weight * turning
+        cost = length + w * turning
         return Path(waypoints, cost, length, turning, status, active.astype(np.intp))
+
+    def _polygons(self, obs: np.ndarray) -> Polygons:
+        """The config's polygons of ``obs``, from the cached unit polygon (as regular_polygons)."""
+        apothems = obs[:, 2] + self.config.inflation
+        circum = apothems / self._cos
+        vertices = obs[:, None, :2] + circum[:, None, None] * self._unit[None]
+        return Polygons(obs[:, :2], apothems, vertices, self._normals)
+
+
+def _no_obstacles() -> np.ndarray:
+    return np.zeros(0, dtype=np.intp)
 
 
 def _dir(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
@@ -151,7 +186,17 @@ def _dir(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
     return d / math.hypot(d[0], d[1])
 
 
-def _vector(value: object, name: str, sizes: tuple[int, ...]) -> np.ndarray:
+def _vector(value: object, name: str, sizes: tuple[int, ...]) -> list[float]:
+    """Validated point/pose as Python floats (fast path for sequences of plain numbers)."""
+    if isinstance(value, np.ndarray):
+        if value.ndim == 1 and value.dtype.kind in "fiu":
+            out = [float(v) for v in value.tolist()]
+            if len(out) in sizes and all(math.isfinite(v) for v in out):
+                return out
+    elif isinstance(value, (tuple, list)) and all(isinstance(v, (int, float)) for v in value):
+        out = [float(v) for v in value]
+        if len(out) in sizes and all(math.isfinite(v) for v in out):
+            return out
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -162,7 +207,7 @@ def _vector(value: object, name: str, sizes: tuple[int, ...]) -> np.ndarray:
         )
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite (no NaN/inf), got {arr.tolist()}")
-    return arr
+    return arr.tolist()
 
 
 def _obstacles(value: object) -> np.ndarray:
@@ -174,8 +219,11 @@ def _obstacles(value: object) -> np.ndarray:
         return np.zeros((0, 3))
     if arr.ndim != 2 or arr.shape[1] != 3:
         raise ValueError(f"obstacles must have shape (k, 3) of (x, y, r), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    # One reduction for the common case: the sum is finite iff every entry is, barring overflow
+    # of huge finite values, which the exact check below then clears.
+    if not math.isfinite(float(arr.sum())) and not np.isfinite(arr).all():
         raise ValueError("obstacles must be finite (no NaN/inf)")
-    if np.any(arr[:, 2] < 0):
-        raise ValueError(f"obstacles radius (column 2) must be >= 0, got min {arr[:, 2].min()}")
+    radius_min = float(arr[:, 2].min())
+    if radius_min < 0:
+        raise ValueError(f"obstacles radius (column 2) must be >= 0, got min {radius_min}")
     return arr

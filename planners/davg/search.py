@@ -3,10 +3,25 @@
 A state is a directed edge (V_i → V_j): previous and current vertex. The transition (V_i → V_j) →
 (V_j → V_k) costs ``|V_j V_k| + turn_weight · |wrap(heading(jk) − heading(ij))|``; leaving S costs
 the edge length plus the turn from the start heading; arriving at G adds the turn to the goal
-heading when one is given. All transitions are generated with numpy (grouping edges by their tail),
-then A* runs with :mod:`heapq`, using the straight-line distance to G as heuristic: every transition
-costs at least its edge length, so the heuristic is consistent and the first time the goal is popped
-its cost is optimal.
+heading when one is given. The augmented graph is never built: A* (:mod:`heapq`) expands the
+successors of a state lazily from the out-edge lists of its head vertex, with plain Python floats.
+
+**Heuristic** (consistent, so the first goal state popped is optimal). For state (i → j) with
+heading ``h`` and node j ≠ G:
+
+    ``|j G| + turn_weight · max(φ, ψ)``, ``φ = |wrap(heading(j → G) − h)|``,
+    ``ψ = |wrap(goal_heading − h)|`` (0 without a goal heading);
+
+for a state entering G it is the exact remaining cost, the final turn ``turn_weight · ψ``.
+
+- Lower bound: the remaining path's headings sweep an arc containing h of measure at most its
+  turning T. If T < π the arc is less than a half-turn, so the displacement G − j (a positive
+  combination of the segment directions) points inside it: T ≥ φ. If T ≥ π, T ≥ φ trivially.
+  The net heading change is ≡ goal_heading − h, so T ≥ ψ.
+- Consistency: ``|jG| ≤ |jk| + |kG|``; ψ obeys the triangle inequality on angles; and moving along
+  a ray the angle between the ray and the direction to a fixed point only grows, so
+  ``φ(jk) ≥ |wrap(heading(j → G) − heading(jk))| ≥ φ(ij) − Δ``. The max of consistent terms is
+  consistent, and into G ``φ(ij) = Δ`` exactly.
 """
 
 from __future__ import annotations
@@ -17,74 +32,85 @@ import math
 import numpy as np
 
 from planners.davg.visibility import VisibilityGraph
-from planners.geometry import wrap_angle
+
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi
 
 
 def augmented_search(
     graph: VisibilityGraph, start_heading: float, goal_heading: float | None, turn_weight: float
 ) -> tuple[list[int], float] | None:
     """Optimal node sequence from S (0) to G (1) and its cost, or None if G is unreachable."""
-    tail, head = graph.tail, graph.head
-    n_edges = tail.size
-    if n_edges == 0:
+    tail_a = graph.tail
+    if tail_a.size == 0:
         return None
-    lengths = graph.lengths
-    headings = graph.headings
     n_nodes = graph.points.shape[0]
-    order = np.argsort(tail, kind="stable")
-    counts = np.bincount(tail, minlength=n_nodes)
-    first = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    n_succ = counts[head]
-    src = np.repeat(np.arange(n_edges), n_succ)
-    offset = np.arange(src.size) - np.repeat(np.cumsum(n_succ) - n_succ, n_succ)
-    dst = order[first[head[src]] + offset]
-    weight = lengths[dst] + turn_weight * np.abs(wrap_angle(headings[dst] - headings[src]))
-    ptr = np.concatenate([[0], np.cumsum(n_succ)]).tolist()
-    dst_l, w_l = dst.tolist(), weight.tolist()
-    goal_pt = graph.points[1]
-    rest = graph.points[head] - goal_pt
-    h = np.hypot(rest[:, 0], rest[:, 1]).tolist()
-    into_goal = (head == 1).tolist()
-    if goal_heading is None:
-        final = [0.0] * n_edges
-    else:
-        final = (turn_weight * np.abs(wrap_angle(goal_heading - headings))).tolist()
-    first_cost = lengths + turn_weight * np.abs(wrap_angle(headings - start_heading))
+    # Out-edge lists: edges come sorted by tail, so node j's are ptr[j]:ptr[j + 1].
+    ptr = np.searchsorted(tail_a, np.arange(n_nodes + 1)).tolist()
+    head = graph.head.tolist()
+    length = graph.lengths.tolist()
+    heading = graph.headings.tolist()
+    points = graph.points.tolist()
+    gx, gy = points[1]
+    w = turn_weight
+    # Heuristic (module docstring), evaluated lazily: A* pushes a few dozen of the edge states,
+    # so plain floats per push beat whole-array numpy passes over every edge.
+    node_goal: dict[int, tuple[float, float]] = {}  # node -> (|node G|, heading node -> G)
 
-    best = [math.inf] * n_edges
-    parent = [-1] * n_edges
-    done = [False] * n_edges
+    def heuristic(t: int) -> float:
+        hd = heading[t]
+        j = head[t]
+        if j == 1:
+            return w * abs(math.remainder(goal_heading - hd, _TWO_PI)) if has_goal_heading else 0.0
+        cached = node_goal.get(j)
+        if cached is None:
+            x, y = points[j]
+            cached = node_goal[j] = (math.hypot(gx - x, gy - y), math.atan2(gy - y, gx - x))
+        if not w:
+            return cached[0]
+        turn = abs(math.remainder(cached[1] - hd, _TWO_PI))
+        if has_goal_heading:
+            turn = max(turn, abs(math.remainder(goal_heading - hd, _TWO_PI)))
+        return cached[0] + w * turn
+
+    has_goal_heading = goal_heading is not None
+    best: dict[int, float] = {}
+    parent: dict[int, int] = {}
     heap: list[tuple[float, float, int]] = []
-    goal_best, goal_edge = math.inf, -1
-    for e in np.flatnonzero(tail == 0).tolist():
-        g = float(first_cost[e])
-        if g < best[e]:
+    for e in range(ptr[0], ptr[1]):
+        g = length[e] + w * abs(math.remainder(heading[e] - start_heading, _TWO_PI))
+        if g < best.get(e, math.inf):
             best[e] = g
-            heapq.heappush(heap, (g + h[e], g, e))
+            parent[e] = -1
+            heapq.heappush(heap, (g + heuristic(e), g, e))
+    goal_edge, goal_cost = -1, math.inf
     while heap:
         f, g, e = heapq.heappop(heap)
-        if f >= goal_best:
+        if g > best[e]:
+            continue  # stale entry
+        j = head[e]
+        if j == 1:
+            goal_edge, goal_cost = e, f  # f = g + exact final turn
             break
-        if done[e]:
-            continue
-        done[e] = True
-        if into_goal[e]:
-            total = g + final[e]
-            if total < goal_best:
-                goal_best, goal_edge = total, e
-            continue
-        for t in range(ptr[e], ptr[e + 1]):
-            nxt = dst_l[t]
-            g2 = g + w_l[t]
-            if g2 < best[nxt]:
-                best[nxt] = g2
-                parent[nxt] = e
-                heapq.heappush(heap, (g2 + h[nxt], g2, nxt))
+        hd = heading[e]
+        for t in range(ptr[j], ptr[j + 1]):
+            if w:
+                turn = heading[t] - hd
+                if turn > _PI:
+                    turn -= _TWO_PI
+                elif turn <= -_PI:
+                    turn += _TWO_PI
+                g2 = g + length[t] + w * abs(turn)
+            else:
+                g2 = g + length[t]
+            if g2 < best.get(t, math.inf):
+                best[t] = g2
+                parent[t] = e
+                heapq.heappush(heap, (g2 + heuristic(t), g2, t))
     if goal_edge < 0:
         return None
     edges = [goal_edge]
     while parent[edges[-1]] >= 0:
         edges.append(parent[edges[-1]])
     edges.reverse()
-    nodes = [int(tail[edges[0]])] + [int(head[e]) for e in edges]
-    return nodes, goal_best
+    return [0] + [head[e] for e in edges], goal_cost

@@ -65,14 +65,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="scenes per cell for the (slow) oracle; default: same as --scenes",
     )
+    parser.add_argument(
+        "--clock",
+        choices=("wall", "cpu"),
+        default="wall",
+        help="wall: perf_counter; cpu: this thread's CPU time (thread_time), steadier on a "
+        "loaded machine since time spent descheduled is not counted",
+    )
 
 
-def _median_ms(fn, scenes) -> float:
+CLOCKS = {"wall": time.perf_counter, "cpu": time.thread_time}
+
+
+def _median_ms(fn, scenes, clock=time.perf_counter) -> float:
     times = []
     for scene in scenes:
-        t0 = time.perf_counter()
+        t0 = clock()
         fn(*scene)
-        times.append((time.perf_counter() - t0) * 1e3)
+        times.append((clock() - t0) * 1e3)
     return statistics.median(times)
 
 
@@ -85,9 +95,12 @@ def run(args: argparse.Namespace) -> None:
     if args.scenes < 1:
         raise ValueError(f"--scenes must be >= 1, got {args.scenes}")
     oracle_n = args.oracle_scenes or args.scenes
+    clock_name = getattr(args, "clock", "wall")
+    clock = CLOCKS[clock_name]
     print(
         f"DAVG solving time, median ms over {args.scenes} scenes/cell "
-        f"(oracle: {oracle_n}), turn_weight={args.turn_weight}, seed={args.seed}"
+        f"(oracle: {oracle_n}), turn_weight={args.turn_weight}, seed={args.seed}, "
+        f"clock={clock_name}"
     )
     header = f"{'N_obs':>5} {'N_arc':>5} | {'paper':>6} {'DAVG':>7} {'pyvisgraph':>10} "
     header += f"{'oracle':>8} | {'vs pyvg':>7} {'vs oracle':>9}"
@@ -108,9 +121,9 @@ def run(args: argparse.Namespace) -> None:
             def oracle(start, goal, obstacles, n_arc=n_arc):
                 oracle_plan(start, goal, obstacles.tolist(), n_arc, args.turn_weight)
 
-            davg_ms = _median_ms(planner.plan, scenes)
-            pyvg_ms = _median_ms(pyvg, scenes)
-            oracle_ms = _median_ms(oracle, scenes[:oracle_n])
+            davg_ms = _median_ms(planner.plan, scenes, clock)
+            pyvg_ms = _median_ms(pyvg, scenes, clock)
+            oracle_ms = _median_ms(oracle, scenes[:oracle_n], clock)
             paper = PAPER_ROW.get((n_obs, n_arc))
             paper_s = f"{paper:6.2f}" if paper is not None else f"{'-':>6}"
             print(
