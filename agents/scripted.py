@@ -16,6 +16,7 @@ import numpy as np
 from agents.base import Controller
 from agents.baseline.actions import ActionMapper
 from agents.baseline.search import SearchPattern
+from planners.geometry import wrap_angle
 
 
 def _goal(info: dict[str, Any], search: SearchPattern) -> np.ndarray | None:
@@ -24,10 +25,6 @@ def _goal(info: dict[str, Any], search: SearchPattern) -> np.ndarray | None:
     if target is None:
         return search.step(info["estimate"]["pose"], float(info.get("time", 0.0)))
     return np.asarray(target, dtype=float)[:2]
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 class StraightChaser(Controller):
@@ -56,7 +53,7 @@ class StraightChaser(Controller):
         goal = _goal(info, self._search)
         if goal is None:
             return self._map(0.0, 0.0, self._search.omega)
-        bearing = _wrap(math.atan2(goal[1] - pose[1], goal[0] - pose[0]) - float(pose[2]))
+        bearing = wrap_angle(math.atan2(goal[1] - pose[1], goal[0] - pose[0]) - float(pose[2]))
         r = self._map.robot
         speed = self.speed_fraction * r.vx_max * max(0.0, math.cos(bearing)) ** 2
         return self._map(speed, 0.0, self.heading_gain * bearing)
@@ -81,17 +78,15 @@ class PotentialField(Controller):
         speed_fraction: float = 0.6,
         heading_gain: float = 2.5,
     ) -> None:
-        checks = {
-            "attraction": attraction > 0,
-            "repulsion": repulsion >= 0,
-            "influence": influence > 0,
-            "speed_fraction": 0 < speed_fraction <= 1,
-            "heading_gain": heading_gain > 0,
-        }
-        for name, ok in checks.items():
-            value = locals()[name]
+        for name, value, ok, allowed in (
+            ("attraction", attraction, attraction > 0, "> 0 1/s"),
+            ("repulsion", repulsion, repulsion >= 0, ">= 0 m^2/s"),
+            ("influence", influence, influence > 0, "> 0 m"),
+            ("speed_fraction", speed_fraction, 0 < speed_fraction <= 1, "in (0, 1]"),
+            ("heading_gain", heading_gain, heading_gain > 0, "> 0 1/s"),
+        ):
             if not (math.isfinite(value) and ok):
-                raise ValueError(f"{name} out of range, got {value!r}")
+                raise ValueError(f"{name} must be finite and {allowed}, got {value!r}")
         self.attraction, self.repulsion, self.influence = attraction, repulsion, influence
         self.speed_fraction, self.heading_gain = speed_fraction, heading_gain
         self._map = ActionMapper(None)
@@ -125,7 +120,7 @@ class PotentialField(Controller):
         c, s = math.cos(pose[2]), math.sin(pose[2])
         vx, vy = c * v[0] + s * v[1], -s * v[0] + c * v[1]
         bearing = math.atan2(v[1], v[0]) - float(pose[2]) if speed > 1e-9 else 0.0
-        return self._map(vx, vy, self.heading_gain * _wrap(bearing))
+        return self._map(vx, vy, self.heading_gain * wrap_angle(bearing))
 
 
 class RandomController(Controller):

@@ -12,11 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from planners.geometry import wrap_angle
 
-def wrap_angle(angle: np.ndarray | float) -> np.ndarray:
-    """Wrap angles to (-pi, pi]."""
-    a = np.asarray(angle, dtype=float)
-    return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
+__all__ = ["jacobian_entries", "jacobians", "rollout", "step", "wrap_angle"]
 
 
 def step(x: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:

@@ -108,7 +108,7 @@ class DAVGMPCController(Controller):
                 raise ValueError(f"unknown baseline option {bad[0]!r}; valid: {sorted(names)}")
             cfg = dataclasses.replace(cfg, **overrides)
         self.config = cfg
-        self._search = SearchPattern(cfg.search_points, max(cfg.search_omega, 1e-3))
+        self._search = SearchPattern(cfg.search_points, cfg.search_omega)
         davg = dataclasses.replace(cfg.davg, inflation=cfg.davg.inflation + cfg.plan_inflation)
         self.planner = DAVGPlanner(davg)
         self.mpc: LinearMPC | NonlinearMPC | None = None
@@ -176,6 +176,7 @@ class DAVGMPCController(Controller):
             st.searching += 1
             point = self._search.step(pose, float(info.get("time", 0.0)))
             if point is None:
+                self.solution = None  # no horizon this tick: do not draw the last one
                 return self._mapper(0.0, 0.0, cfg.search_omega)
             goal = point
         else:
@@ -200,7 +201,12 @@ class DAVGMPCController(Controller):
         if not np.all(np.isfinite(u)):  # cannot happen with the MPC's contract; stay safe anyway
             st.mpc_failures += 1
             u = np.zeros(3)
-        kick = cfg.kick and float(np.hypot(*(goal - pose[:2]))) < self._mapper.robot.radius + 0.3
+        # Kick only at the ball: while searching, ``goal`` is a search point.
+        kick = (
+            cfg.kick
+            and target is not None
+            and float(np.hypot(*(goal - pose[:2]))) < self._mapper.robot.radius + 0.3
+        )
         action = self._mapper(float(u[0]), float(u[1]), float(u[2]), kick)
         t5 = time.perf_counter()
         ts = st.time_s

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from planners.geometry import wrap_angle
+
 
 class ObstacleConverter:
     """Reusable converter (one output buffer per size, no per-tick allocation beyond the first).
@@ -81,17 +83,17 @@ class ObstacleMemory:
         moving_speed: float = 0.3,
         moving_horizon: float = 0.5,
     ) -> None:
-        for name, value, ok in (
-            ("horizon", horizon, horizon >= 0),
-            ("fov", fov, 0 < fov <= 2 * np.pi),
-            ("view_range", view_range, view_range > 0),
-            ("inflation", inflation, inflation >= 0),
-            ("match_distance", match_distance, match_distance > 0),
-            ("moving_speed", moving_speed, moving_speed >= 0),
-            ("moving_horizon", moving_horizon, moving_horizon >= 0),
+        for name, value, ok, allowed in (
+            ("horizon", horizon, horizon >= 0, ">= 0 s"),
+            ("fov", fov, 0 < fov <= 2 * np.pi, "in (0, 2 pi] rad"),
+            ("view_range", view_range, view_range > 0, "> 0 m"),
+            ("inflation", inflation, inflation >= 0, ">= 0 m/s"),
+            ("match_distance", match_distance, match_distance > 0, "> 0 m"),
+            ("moving_speed", moving_speed, moving_speed >= 0, ">= 0 m/s"),
+            ("moving_horizon", moving_horizon, moving_horizon >= 0, ">= 0 s"),
         ):
             if not (np.isfinite(value) and ok):
-                raise ValueError(f"memory {name} out of range, got {value!r}")
+                raise ValueError(f"memory {name} must be finite and {allowed}, got {value!r}")
         self.horizon, self.fov, self.view_range = float(horizon), float(fov), float(view_range)
         self.inflation, self.match_distance = float(inflation), float(match_distance)
         self.moving_speed, self.moving_horizon = float(moving_speed), float(moving_horizon)
@@ -130,8 +132,7 @@ class ObstacleMemory:
         if mem.shape[0]:
             rel = mem[:, :2] - pose[:2]
             dist = np.hypot(rel[:, 0], rel[:, 1])
-            bearing = np.arctan2(rel[:, 1], rel[:, 0]) - pose[2]
-            bearing = (bearing + np.pi) % (2 * np.pi) - np.pi
+            bearing = wrap_angle(np.arctan2(rel[:, 1], rel[:, 0]) - pose[2])
             in_view = (np.abs(bearing) < 0.5 * self.fov - 0.1) & (dist < self.view_range)
             keep &= ~in_view
         mem, seen, expiry = mem[keep], seen[keep], expiry[keep]

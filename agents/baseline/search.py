@@ -30,8 +30,10 @@ class SearchPattern:
     ) -> None:
         if not points:
             raise ValueError("points must hold at least one (x, y) search point")
-        if not omega > 0:
-            raise ValueError(f"omega must be > 0 rad/s, got {omega!r}")
+        if not (math.isfinite(omega) and omega > 0):
+            raise ValueError(f"omega must be finite and > 0 rad/s, got {omega!r}")
+        if not (math.isfinite(arrive) and arrive > 0):
+            raise ValueError(f"arrive must be finite and > 0 m, got {arrive!r}")
         self.points = np.asarray(points, dtype=float).reshape(-1, 2)
         self.omega = float(omega)
         self.arrive = float(arrive)

@@ -1,12 +1,13 @@
 """Command line of the evaluation (``scripts/evaluate.py`` calls :func:`main`).
 
-Example (the README's main command)::
+Example (what the README's main command, ``make eval``, runs)::
 
-    python -m scripts.evaluate --workers 2 --out docs/results.md
+    python -m scripts.evaluate --workers 2 --overwrite --out results/report.md
 
 runs the default controllers on the default scenarios with paired seeds, prints the summary table,
 appends per-episode records to ``--records`` (JSONL; ``--resume`` continues an interrupted run) and
-writes the markdown report with PNG plots.
+writes the markdown report with PNG plots. The committed report ``docs/results.md`` names the
+command that generated it at its top.
 """
 
 from __future__ import annotations

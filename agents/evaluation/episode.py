@@ -5,6 +5,7 @@ the ``timing`` entry) whatever the process, worker count or backend.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import importlib
 import time
@@ -178,8 +179,13 @@ class EpisodeRunner:
             rec["error"] = f"{type(exc).__name__}: {exc}"
             rec["traceback"] = traceback.format_exc(limit=6)
             # The env and controller may be in a broken state: rebuild them next time.
-            self._envs.pop((task.scenario, task.record_path is not None), None)
+            broken = self._envs.pop((task.scenario, task.record_path is not None), None)
             self._controllers.pop(task.controller, None)
+            if broken is not None:
+                # Release its renderer (pygame surfaces); the episode has already failed, so a
+                # second error from close() must not replace the first.
+                with contextlib.suppress(Exception):
+                    broken.close()
         rec["timing"] = {
             "wall_s": time.perf_counter() - t0,
             "act_ms_mean": 1e3 * act_time / max(1, rec["steps"]),

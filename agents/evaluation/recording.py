@@ -13,13 +13,16 @@ def write_video(frames: Sequence[np.ndarray], path: str | Path, fps: float = 20.
     import imageio.v2 as imageio
 
     p = Path(path)
+    if not np.isfinite(fps) or fps <= 0:
+        raise ValueError(f"fps must be finite and > 0, got {fps!r}")
     if not frames:
         raise ValueError("write_video needs at least one frame")
     p.parent.mkdir(parents=True, exist_ok=True)
     suffix = p.suffix.lower()
     if suffix == ".gif":
+        # imageio's pillow plugin takes the per-frame duration in milliseconds.
         imageio.mimsave(
-            p, [np.asarray(f, dtype=np.uint8) for f in frames], duration=1.0 / fps, loop=0
+            p, [np.asarray(f, dtype=np.uint8) for f in frames], duration=1000.0 / fps, loop=0
         )
     elif suffix == ".mp4":
         with imageio.get_writer(p, fps=fps, codec="libx264", macro_block_size=2) as w:

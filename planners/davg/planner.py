@@ -11,11 +11,11 @@ from planners.davg.active_region import active_obstacles
 from planners.davg.config import DAVGConfig
 from planners.davg.search import augmented_search
 from planners.davg.visibility import build_graph, unit
-from planners.geometry import Polygons, unit_polygon, wrap_angle
+from planners.geometry import Polygons, regular_polygons, unit_polygon, wrap_angle
 
-#: Values of :attr:`Path.status`.
 _TWO_PI = 2.0 * math.pi
 
+#: Values of :attr:`Path.status`.
 STATUSES = ("ok", "start_inside", "goal_inside", "start_and_goal_inside", "unreachable", "trivial")
 
 
@@ -95,9 +95,8 @@ class DAVGPlanner:
         self.config = DAVGConfig() if config is None else config
         if not isinstance(self.config, DAVGConfig):
             raise ValueError(f"config must be a DAVGConfig, got {type(self.config).__name__}")
-        # The unit polygon (vertex directions, shared normals) depends only on the config.
-        self._unit, self._normals = unit_polygon(self.config.n_sides, float(self.config.phase))
-        self._cos = math.cos(math.pi / self.config.n_sides)
+        # The shared edge normals depend only on the config.
+        self._normals = unit_polygon(self.config.n_sides, float(self.config.phase))[1]
 
     def plan(
         self,
@@ -170,11 +169,9 @@ class DAVGPlanner:
         return Path(waypoints, cost, length, turning, status, active.astype(np.intp))
 
     def _polygons(self, obs: np.ndarray) -> Polygons:
-        """The config's polygons of ``obs``, from the cached unit polygon (as regular_polygons)."""
-        apothems = obs[:, 2] + self.config.inflation
-        circum = apothems / self._cos
-        vertices = obs[:, None, :2] + circum[:, None, None] * self._unit[None]
-        return Polygons(obs[:, :2], apothems, vertices, self._normals)
+        """The config's polygons of ``obs`` (the unit polygon is cached by the geometry)."""
+        cfg = self.config
+        return regular_polygons(obs, cfg.n_sides, cfg.inflation, float(cfg.phase))
 
 
 def _no_obstacles() -> np.ndarray:

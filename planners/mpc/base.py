@@ -5,11 +5,13 @@ the fixed pattern of :mod:`planners.mpc.qp_layout`, the cost of eq. (1), warm st
 from __future__ import annotations
 
 import time
+from abc import ABC, abstractmethod
 
 import numpy as np
 import osqp
 
-from planners.models import rollout, wrap_angle
+from planners.geometry import wrap_angle
+from planners.models import rollout
 from planners.mpc.config import MPCConfig, MPCSolution, MPCStatus
 from planners.mpc.qp_layout import QPLayout
 
@@ -46,8 +48,9 @@ def unwrap_reference(x0: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
     return out
 
 
-class CfMPCBase:
-    """Common part of :class:`LinearMPC` and :class:`NonlinearMPC`; not used directly."""
+class CfMPCBase(ABC):
+    """Common part of :class:`LinearMPC` and :class:`NonlinearMPC`: :meth:`solve` checks the
+    arguments and guards the tick; a subclass implements :meth:`_solve`."""
 
     # True: OSQP is set up on the wide P pattern of QPLayout._hessian_pattern (the NMPC writes
     # its Lagrangian Hessian there); False: on the plain block-diagonal cost Hessian.
@@ -110,6 +113,35 @@ class CfMPCBase:
         self._setup_solver()
 
     # ----------------------------------------------------------------------------- boundary
+    def solve(
+        self,
+        x0: np.ndarray,
+        x_ref: np.ndarray,
+        u_ref: np.ndarray,
+        obstacles: np.ndarray | None = None,
+    ) -> MPCSolution:
+        """One tick: ``x0`` (3,), ``x_ref`` (N+1, 3), ``u_ref`` (N, 3), ``obstacles`` (k, 3) rows
+        ``(x, y, R_j)`` with ``R_j`` the full keep-out radius (robot + obstacle + margin). With
+        more than ``max_obstacles`` rows, the nearest ones are used and the others' slack is NaN.
+
+        Raises ValueError only for bad arguments; a solver failure returns status FAILED and the
+        fallback inputs (see :class:`MPCSolution`).
+        """
+        t0 = time.perf_counter()
+        x0a, xr_in, ur, obs = self._validate(x0, x_ref, u_ref, obstacles)
+        xr = unwrap_reference(x0a, xr_in)
+        try:
+            return self._solve(x0a, xr, ur, obs, t0)
+        except Exception:  # never raise inside the control loop: status FAILED + fallback
+            return self._fallback(x0a, xr, obs.shape[0], 0, t0)
+
+    @abstractmethod
+    def _solve(
+        self, x0: np.ndarray, xr: np.ndarray, ur: np.ndarray, obs: np.ndarray, t0: float
+    ) -> MPCSolution:
+        """The tick on checked arguments (``xr`` unwrapped, ``t0`` the start time); may raise,
+        :meth:`solve` turns that into the fallback."""
+
     def _validate(
         self, x0: object, x_ref: object, u_ref: object, obstacles: object
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

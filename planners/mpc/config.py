@@ -85,6 +85,12 @@ class MPCConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+        for name in ("warm_start", "osqp_polishing", "sqp_exact_hessian", "real_time"):
+            # A truthy non-bool (the string "False" from a config file) would flip the mode.
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(
+                    f"{name} must be a bool (True or False), got {getattr(self, name)!r}"
+                )
         set_ = object.__setattr__
         set_(self, "Q", _as_matrix3("Q", self.Q))
         set_(self, "R", _as_matrix3("R", self.R))

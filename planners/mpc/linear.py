@@ -7,7 +7,7 @@ import time
 import numpy as np
 
 from planners.models import jacobian_entries
-from planners.mpc.base import CfMPCBase, unwrap_reference
+from planners.mpc.base import CfMPCBase
 from planners.mpc.config import MPCSolution, MPCStatus
 
 _DEGENERATE = 1e-9  # m: a reference point this close to an obstacle centre gives no tangent
@@ -52,29 +52,6 @@ class LinearMPC(CfMPCBase):
     exactly symmetric case, a saddle point).
     """
 
-    def solve(
-        self,
-        x0: np.ndarray,
-        x_ref: np.ndarray,
-        u_ref: np.ndarray,
-        obstacles: np.ndarray | None = None,
-    ) -> MPCSolution:
-        """One tick: ``x0`` (3,), ``x_ref`` (N+1, 3), ``u_ref`` (N, 3), ``obstacles`` (k, 3) rows
-        ``(x, y, R_j)`` with ``R_j`` the full keep-out radius (robot + obstacle + margin). With
-        more than ``max_obstacles`` rows, the nearest ones are used and the others' slack is NaN.
-
-        Raises ValueError only for bad arguments; a solver failure returns status FAILED and the
-        fallback inputs (see :class:`MPCSolution`).
-        """
-        t0 = time.perf_counter()
-        x0, x_ref, u_ref, obs = self._validate(x0, x_ref, u_ref, obstacles)
-        xr = unwrap_reference(x0, x_ref)
-        k = obs.shape[0]
-        try:
-            return self._solve(x0, xr, u_ref, obs, t0)
-        except Exception:  # never raise inside the control loop: status FAILED + fallback
-            return self._fallback(x0, xr, k, 0, t0)
-
     def _solve(
         self, x0: np.ndarray, xr: np.ndarray, ur: np.ndarray, obs: np.ndarray, t0: float
     ) -> MPCSolution:
@@ -105,7 +82,7 @@ class LinearMPC(CfMPCBase):
         self._l[lay.r_obs : lay.r_ub] = np.where(on, lo, -np.inf).ravel()
         lay.fill_a(self._a_data, a02[1:], a12[1:], b5, nrm[..., 0], nrm[..., 1], on * 1.0)
 
-        self._solver.update(q=self._q, l=self._l, u=self._u, Ax=self._a_data)
+        self._qp_update(self._q, self._l, self._u, ax=self._a_data)
         if cfg.warm_start and self._prev_z is not None:
             self._solver.warm_start(x=self._shifted(self._prev_z))
         z, iters, _, inaccurate = self._qp_solve()

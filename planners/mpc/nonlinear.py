@@ -7,7 +7,7 @@ import time
 import numpy as np
 
 from planners.models import jacobian_entries, rollout
-from planners.mpc.base import CfMPCBase, unwrap_reference
+from planners.mpc.base import CfMPCBase
 from planners.mpc.config import MPCConfig, MPCSolution, MPCStatus
 
 _ARMIJO = 1e-4
@@ -100,22 +100,6 @@ class NonlinearMPC(CfMPCBase):
     ) -> MPCSolution:
         self._prev_y = None  # the fallback plan has no multipliers
         return super()._fallback(x0, xr, k, iterations, t0)
-
-    def solve(
-        self,
-        x0: np.ndarray,
-        x_ref: np.ndarray,
-        u_ref: np.ndarray,
-        obstacles: np.ndarray | None = None,
-    ) -> MPCSolution:
-        """One tick; same arguments and guarantees as :meth:`LinearMPC.solve`."""
-        t0 = time.perf_counter()
-        x0, x_ref, u_ref, obs = self._validate(x0, x_ref, u_ref, obstacles)
-        xr = unwrap_reference(x0, x_ref)
-        try:
-            return self._solve(x0, xr, u_ref, obs, t0)
-        except Exception:  # never raise inside the control loop: status FAILED + fallback
-            return self._fallback(x0, xr, obs.shape[0], 0, t0)
 
     # ------------------------------------------------------------------------------ pieces
     def _needed_slack(self, x: np.ndarray, slots: np.ndarray, used: int) -> np.ndarray:

@@ -9,6 +9,8 @@ import pytest
 import agents
 from agents.baseline import BaselineConfig, DAVGMPCController, ObstacleConverter, ObstacleMemory
 from agents.baseline.replan import project_on_polyline, segments_clear
+from agents.baseline.search import SearchPattern
+from agents.scripted import PotentialField
 from planners.mpc import MPCSolution, MPCStatus
 
 ROBOT = {
@@ -195,6 +197,25 @@ def test_unknown_ball_means_searching_and_turning_at_the_search_point():
     assert ctrl.stats.searching == 2
 
 
+def test_spinning_to_search_drops_the_stale_horizon_and_search_points_get_no_kick():
+    ctrl = DAVGMPCController(kick=True)
+    near = make_info(0.45, 0.0, np.pi, [], goal=None)  # near the centre spot, not yet there
+    ctrl.reset(0, near)
+    a = ctrl.act(None, near)
+    assert ctrl.solution is not None  # walking: an MPC horizon exists
+    assert a[3] <= 0.0  # a search point is not the ball: no kick
+    at = make_info(0.0, 0.0, 0.0, [], goal=None, t=0.05)
+    ctrl.act(None, at)  # turning on the spot: no horizon, so draw() shows none
+    assert ctrl.solution is None
+    ov = RecordingOverlay()
+    ctrl.draw(ov)
+    from agents.baseline.controller import HORIZON
+
+    assert all(c != HORIZON for _, c in ov.lines)
+    at_ball = make_info(0.45, 0.0, np.pi, [], goal=(0.0, 0.0), t=0.1)
+    assert ctrl.act(None, at_ball)[3] > 0.0  # at the real ball it kicks
+
+
 class RecordingOverlay:
     def __init__(self):
         self.lines, self.rings = [], []
@@ -247,3 +268,25 @@ def test_replan_geometry_helpers_against_hand_values():
     assert segments_clear(w, np.array([[1.0, 1.0, 0.9]]))
     assert not segments_clear(w, np.array([[1.0, 1.0, 1.1]]))
     assert segments_clear(w, np.zeros((0, 3)))
+
+
+@pytest.mark.parametrize(
+    ("make", "pattern"),
+    [
+        (lambda: ObstacleMemory(horizon=-1.0), r"memory horizon must be finite and >= 0 s"),
+        (lambda: ObstacleMemory(fov=7.0), r"memory fov must be finite and in \(0, 2 pi\]"),
+        (lambda: ObstacleMemory(match_distance=np.nan), r"memory match_distance .* > 0 m"),
+        (lambda: SearchPattern(arrive=0.0), r"arrive must be finite and > 0 m"),
+        (lambda: SearchPattern(arrive=np.inf), r"arrive must be finite and > 0 m"),
+        (lambda: SearchPattern(omega=-1.0), r"omega must be finite and > 0 rad/s"),
+        (
+            lambda: PotentialField(speed_fraction=1.5),
+            r"speed_fraction must be finite and in \(0, 1\]",
+        ),
+        (lambda: PotentialField(repulsion=-0.1), r"repulsion must be finite and >= 0"),
+        (lambda: PotentialField(influence=np.inf), r"influence must be finite and > 0 m"),
+    ],
+)
+def test_validation_messages_name_the_argument_and_the_allowed_range(make, pattern):
+    with pytest.raises(ValueError, match=pattern):
+        make()

@@ -126,6 +126,21 @@ def test_a_controller_raising_mid_episode_is_recorded_as_failed_and_the_run_cont
     assert "test_exploding" in format_table(res.summary)
 
 
+def test_a_failed_episode_closes_the_env_it_drops_from_the_cache():
+    from agents.evaluation.episode import ControllerSpec, EpisodeRunner, EpisodeTask, RunSettings
+
+    agents.register("test_exploding", Exploding, overwrite=True)
+    runner = EpisodeRunner(RunSettings(time_limit=2.0))
+    task = EpisodeTask(ControllerSpec.parse("test_exploding"), "gotoball_default", 0)
+    env = runner.env(task.scenario, False)
+    closed = []
+    original = env.close
+    env.close = lambda: (closed.append(True), original())[1]
+    assert runner.run(task)["status"] == "failed"
+    assert closed == [True] and (task.scenario, False) not in runner._envs
+    runner.close()
+
+
 def test_unknown_controller_and_scenario_names_list_the_valid_ones():
     with pytest.raises(ValueError, match="davg_lmpc"):
         evaluate(["davg_lmcp"], ["paper_fig10"], 1, **FAST)

@@ -35,6 +35,10 @@ def straight(n: int = 10, speed: float = 1.0):
         ({"max_obstacles": 0}, "max_obstacles"),
         ({"sqp_tol": 0.0}, "sqp_tol"),
         ({"sqp_kkt_tol": -1e-3}, "sqp_kkt_tol"),
+        ({"warm_start": "False"}, "warm_start"),
+        ({"osqp_polishing": 1}, "osqp_polishing"),
+        ({"sqp_exact_hessian": None}, "sqp_exact_hessian"),
+        ({"real_time": "False"}, "real_time"),
     ],
 )
 def test_config_rejects_bad_values_naming_the_field(kwargs, field):

@@ -3,8 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import math
+import re
 
 from scripts.bench import mpc
+
+# The bench prints agreements with ``{:.1e}``; ``nan``/``inf`` must be caught, not skipped.
+_NUMBER = re.compile(r"^[-+]?(?:\d+(?:\.\d*)?(?:e[-+]?\d+)?|nan|inf)$", re.IGNORECASE)
 
 
 def test_mpc_benchmark_prints_table_ii_layout(capsys):
@@ -23,7 +28,9 @@ def test_mpc_benchmark_prints_table_ii_layout(capsys):
         "agreement",
     ):
         assert row in out
-    # The routes solve the same problems: the printed cost agreement is small.
-    agreement = out.split("agreement:")[1]
-    values = [float(tok.strip(",;")) for tok in agreement.split() if "e-" in tok]
-    assert values and max(values) < 1e-2
+    # The routes solve the same problems: every printed cost agreement is finite and small.
+    line = out.split("agreement:", 1)[1].splitlines()[0]
+    tokens = [tok.strip(",;()") for tok in line.split()]
+    values = [float(tok) for tok in tokens if _NUMBER.match(tok)]
+    assert len(values) == 2, line  # one horizon: one LMPC and one NMPC agreement
+    assert all(math.isfinite(v) and v < 1e-2 for v in values), line
