@@ -12,13 +12,14 @@ from pettingzoo import ParallelEnv
 from soccer_env.actions import ACTION_DIM, stacked_commands
 from soccer_env.behaviours import make_human_behaviour, make_robot_behaviour
 from soccer_env.config import EnvConfig, make_config
-from soccer_env.info import agent_info, agent_infos, other_bodies, perfect_percepts, robot_info
+from soccer_env.info import agent_infos, other_bodies, perfect_percepts, robot_info
 from soccer_env.metrics import EpisodeMetrics
 from soccer_env.observation import ObservationBuilder, clip_unit
 from soccer_env.perception import PerfectPerception, make_perception
 from soccer_env.render import Overlay
 from soccer_env.rewards import gotoball_step, match_step, zero_terms
 from soccer_env.scenarios import Scenario, resolve_scenario, sample_start
+from soccer_env.scenarios.spec import check_scenario_fits
 from soccer_env.state import Percept, WorldState
 from soccer_env.world import World
 
@@ -85,7 +86,9 @@ class SoccerParallelEnv(ParallelEnv):
     ``success`` = +``success_bonus`` on reaching the ball. ``match``: ``goal`` = +-``goal_reward``
     for a goal scored / conceded by the agent's team; ``ball_progress`` = ``ball_progress_weight`` x
     the ball's progress toward the opponent goal (m); plus ``collision`` and ``time`` as above.
-    The reward is the sum; the terms are in ``info[agent]["rewards"]``.
+    A restart (ball to the centre after a goal, or dropped back in) is no progress: on that step
+    only the ball's motion up to the restart counts. The reward is the sum; the terms are in
+    ``info[agent]["rewards"]``.
 
     ## Starting State
 
@@ -133,8 +136,12 @@ class SoccerParallelEnv(ParallelEnv):
         self.render_mode = render_mode
         self.config: EnvConfig = make_config(kwargs.pop("config", None), **kwargs)
         cfg = self.config
+        # Frames come once per control step: the class-level value is the default config's.
+        hz = cfg.physics.control_hz
+        self.metadata = {**type(self).metadata, "render_fps": int(hz) if hz == int(hz) else hz}
         self.scenario: Scenario = resolve_scenario(cfg.scenario, f"{cfg.task.kind}_default")
         sc = self.scenario
+        check_scenario_fits(sc, cfg.field)
         self.robot_names = sc.robot_names()
         self.robot_teams = tuple(r.team for r in sc.robots)
         self.possible_agents = list(sc.external_names())
@@ -144,13 +151,13 @@ class SoccerParallelEnv(ParallelEnv):
         self.time_limit = sc.time_limit if sc.time_limit is not None else cfg.task.time_limit
         self.max_steps = int(np.ceil(self.time_limit / self.control_dt - 1e-9))
         self._obs = ObservationBuilder(cfg)
-        obs_space = spaces.Box(-1.0, 1.0, (self._obs.size,), np.float32)
-        act_space = spaces.Box(-1.0, 1.0, (ACTION_DIM,), np.float32)
-        self._observation_spaces = {a: obs_space for a in self.possible_agents}
-        self._action_spaces = {a: act_space for a in self.possible_agents}
-        for a in self.possible_agents[1:]:  # distinct objects so seeding one leaves the others
-            self._observation_spaces[a] = spaces.Box(-1.0, 1.0, (self._obs.size,), np.float32)
-            self._action_spaces[a] = spaces.Box(-1.0, 1.0, (ACTION_DIM,), np.float32)
+        # Distinct space objects per agent, so seeding one leaves the others alone.
+        self._observation_spaces = {
+            a: spaces.Box(-1.0, 1.0, (self._obs.size,), np.float32) for a in self.possible_agents
+        }
+        self._action_spaces = {
+            a: spaces.Box(-1.0, 1.0, (ACTION_DIM,), np.float32) for a in self.possible_agents
+        }
         perception_cfg = sc.perception if sc.perception is not None else cfg.perception
         self._perception = make_perception(perception_cfg, dt=self.control_dt)
         self._robot_behaviours = {
@@ -309,20 +316,29 @@ class SoccerParallelEnv(ParallelEnv):
         event = world.ball_event()
         goal_for: str | None = None
         ball_out_end = False
+        ball_before: tuple[float, float] | None = None  # where the ball was when teleported
         if event in ("blue", "red") and cfg.task.kind == "match":
             goal_for = event
             self._metrics.score(event)
             if not cfg.task.end_on_goal:
+                ball_before = world.ball_position()
                 world.place_ball(np.zeros(2))
         elif event is not None:
             if cfg.task.ball_out == "end":
                 ball_out_end = True
             else:
+                ball_before = world.ball_position()
                 world.drop_ball_in()
 
         state = self._observe_world()
         bodies, _, active = self._bodies_cache
         gap_l = self._metrics.update(state, world.collisions, bodies, active).tolist()
+        # Progress terms compare the previous step with these; after a restart teleport they are
+        # taken at the ball's position before the jump (its real motion counts, the jump not),
+        # while the bookkeeping for the next step starts from the new position.
+        reward_gap_l = gap_l
+        if ball_before is not None and self._gotoball:
+            reward_gap_l = self._ball_gap_at(state, ball_before)
         self._steps += 1
         total_coll = np.add.reduce(world.collisions, 1).tolist()
         new_coll_l = [t - p for t, p in zip(total_coll, self._prev_collisions, strict=True)]
@@ -337,11 +353,15 @@ class SoccerParallelEnv(ParallelEnv):
         if self._gotoball:
             ball_goal_l = self._prev_ball_goal  # unused by gotoball: carried unchanged
             rewards, terms_list = gotoball_step(
-                task, live, idx, self._prev_gap, gap_l, new_coll_l, reached_now_l
+                task, live, idx, self._prev_gap, reward_gap_l, new_coll_l, reached_now_l
             )
             terms = {a: reached_l[i] or ball_out_end for a, i in zip(live, idx, strict=True)}
         else:
             ball_goal_l = self._ball_to_goal(state).tolist()
+            reward_goal_l = ball_goal_l
+            if ball_before is not None:
+                bx, by = ball_before
+                reward_goal_l = np.hypot(self._goal_x - bx, by).tolist()
             rewards, terms_list = match_step(
                 task,
                 live,
@@ -349,7 +369,7 @@ class SoccerParallelEnv(ParallelEnv):
                 self.robot_teams,
                 goal_for,
                 self._prev_ball_goal,
-                ball_goal_l,
+                reward_goal_l,
                 new_coll_l,
             )
             terminated = (goal_for is not None and task.end_on_goal) or ball_out_end
@@ -367,6 +387,12 @@ class SoccerParallelEnv(ParallelEnv):
             self.render()
         return observations, rewards, terms, truncs, infos
 
+    def _ball_gap_at(self, state: WorldState, ball: tuple[float, float]) -> list[float]:
+        """Each robot's edge-to-edge gap (m) to a ball at ``ball`` (as the metrics measure it)."""
+        xy = state.robot_pose[:, :2]
+        dist = np.hypot(xy[:, 0] - ball[0], xy[:, 1] - ball[1])
+        return (dist - state.robot_radius - self.config.physics.ball_radius).tolist()
+
     def _success(self, i: int) -> bool:
         if self.config.task.kind == "gotoball":
             return bool(self._reached[i])
@@ -375,15 +401,6 @@ class SoccerParallelEnv(ParallelEnv):
         return self._metrics.goals[team] > self._metrics.goals[other]
 
     # -- observation and info -------------------------------------------------------------------
-
-    def _observe(self, agent: str) -> np.ndarray:
-        i = self._index[agent]
-        p = self._percepts[i]
-        target = p.ball if self._gotoball else self._goals[i]
-        if not math.isfinite(target[0]):
-            target = p.pose[:2]  # ball never seen: no target offset
-        time_left = max(0.0, 1.0 - self._steps / self.max_steps)
-        return self._obs.build(p, target, self._team_sign_l[i], time_left)
 
     def _observe_agents(self, agents: list[str], idx: list[int]) -> dict[str, np.ndarray]:
         """Every listed agent's observation, stacked into one array and clipped at once
@@ -438,26 +455,6 @@ class SoccerParallelEnv(ParallelEnv):
         else:
             self._percepts = self._perception.perceive(state)
         return state
-
-    def _bodies(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(bodies, velocities, active) of the current state, computed once per step."""
-        return self._bodies_cache
-
-    def _info(self, agent: str, reward_terms: dict[str, float]) -> dict[str, Any]:
-        i = self._index[agent]
-        assert self._state is not None
-        bodies, bvel, active = self._bodies_cache
-        return agent_info(
-            i,
-            self._percepts[i],
-            self._state,
-            bodies,
-            bvel,
-            other_bodies(i, active, self._others),
-            self._robot_info[agent],
-            None if self._gotoball else self._goals[i],
-            reward_terms,
-        )
 
     # -- accessors ------------------------------------------------------------------------------
 

@@ -67,6 +67,8 @@ class SoccerGymEnv(gymnasium.Env):
             render_mode=render_mode, scenario=scenario, task=task, **kwargs
         )
         self.render_mode = render_mode
+        # The parallel env's frame rate follows the configured control rate.
+        self.metadata = {**type(self).metadata, "render_fps": self.par.metadata["render_fps"]}
         self.observation_space = self.par.observation_space(agent)
         self.action_space = self.par.action_space(agent)
 

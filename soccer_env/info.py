@@ -88,52 +88,6 @@ def perfect_percepts(
     ]
 
 
-def agent_info(
-    i: int,
-    percept: Percept,
-    state: WorldState,
-    bodies: np.ndarray,
-    bvel: np.ndarray,
-    others: np.ndarray,
-    static: dict[str, Any],
-    goal: np.ndarray | None,
-    reward_terms: dict[str, float],
-) -> dict[str, Any]:
-    """``info[agent]`` for robot ``i``. ``goal`` is the fixed target (match), or None to target
-    the estimated ball (gotoball). Every call returns new objects (users may keep them)."""
-    p = percept
-    # A never-seen ball is None rather than NaN: NaN != NaN would make identical infos compare
-    # unequal (and silently poison a planner's arithmetic).
-    ball = p.ball.copy() if math.isfinite(p.ball[0]) else None
-    target_src = goal if goal is not None else ball
-    target = None if target_src is None else target_src.copy()
-    robot = static.copy()
-    robot["limits"] = static["limits"].copy()
-    return {
-        "estimate": {
-            "pose": p.pose,
-            "velocity": p.velocity,
-            "ball": ball,
-            "ball_visible": bool(p.ball_visible),
-            "ball_age": float(p.ball_age),
-            "obstacles": p.obstacles,
-            "obstacle_velocity": p.obstacle_velocity,
-        },
-        "truth": {
-            "pose": state.robot_pose[i].copy(),
-            "velocity": state.robot_velocity[i].copy(),
-            "ball": state.ball_position.copy(),
-            "ball_velocity": state.ball_velocity.copy(),
-            "obstacles": bodies[others],
-            "obstacle_velocity": bvel[others],
-        },
-        "robot": robot,
-        "target": target,
-        "time": float(state.time),
-        "rewards": reward_terms,
-    }
-
-
 def agent_infos(
     agents: list[str],
     indices: list[int],
@@ -147,10 +101,12 @@ def agent_infos(
     reward_terms: list[dict[str, float]],
     gather: np.ndarray | None = None,
 ) -> dict[str, dict[str, Any]]:
-    """:func:`agent_info` for several agents at once (the per-step hot path): the same dicts,
-    with the arrays every agent needs gathered once. ``others[i]``: rows robot ``i`` sees in
-    truth (from :func:`other_bodies`); ``goals``: per robot, or None for gotoball; ``gather``:
-    ``np.array(others)`` when all rows have one length (every body active), else None."""
+    """``info[agent]`` for each listed agent (the per-step hot path), with the arrays every
+    agent needs gathered once; every call returns new objects (users may keep them).
+    ``others[i]``: rows robot ``i`` sees in truth (from :func:`other_bodies`); ``goals``: per
+    robot the fixed target (match), or None to target the estimated ball (gotoball);
+    ``gather``: ``np.array(others)`` when all rows have one length (every body active), else
+    None."""
     # One copy of the ground truth per step; agents get disjoint rows (new every call).
     pose, vel = state.robot_pose.copy(), state.robot_velocity.copy()
     balls = np.empty((len(agents), 2, 2))  # per agent: true ball position and velocity

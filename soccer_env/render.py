@@ -62,16 +62,34 @@ class Overlay:
         self.items.clear()
 
 
+# Human-mode renderers sharing the pygame display, and whether the first one initialised it (then
+# the last one to close shuts it down again; a display the application opened is left alone).
+_DISPLAY_USERS = 0
+_DISPLAY_OWNED = False
+
+
+def _acquire_display(pygame: Any) -> None:
+    global _DISPLAY_USERS, _DISPLAY_OWNED
+    if _DISPLAY_USERS == 0:
+        _DISPLAY_OWNED = not pygame.display.get_init()
+        if _DISPLAY_OWNED:
+            pygame.display.init()
+    _DISPLAY_USERS += 1
+
+
+def _release_display(pygame: Any) -> None:
+    global _DISPLAY_USERS
+    _DISPLAY_USERS -= 1
+    if _DISPLAY_USERS == 0 and _DISPLAY_OWNED:
+        pygame.display.quit()
+
+
 class Renderer:
     """Draws frames for one env; ``pixels_per_metre`` sets the resolution."""
 
     def __init__(
         self, config: EnvConfig, mode: str, fps: int, pixels_per_metre: float = 50.0
     ) -> None:
-        import os
-
-        if mode != "human":
-            os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
         import pygame
 
         self.pg = pygame
@@ -83,8 +101,11 @@ class Renderer:
         self.half_x = config.field.length / 2 + config.field.border
         self.half_y = config.field.width / 2 + config.field.border
         self.size = (round(2 * self.half_x * self.scale), round(2 * self.half_y * self.scale))
-        pygame.init()
+        # rgb_array draws on an off-screen Surface: no pygame subsystem (and no video driver) is
+        # needed, so nothing process-wide changes and a later "human" window still shows.
+        self._open = True
         if mode == "human":
+            _acquire_display(pygame)
             self.window = pygame.display.set_mode(self.size)
             pygame.display.set_caption("soccer_env")
             self.clock = pygame.time.Clock()
@@ -161,5 +182,7 @@ class Renderer:
         return np.ascontiguousarray(pg.surfarray.array3d(surf).transpose(1, 0, 2))
 
     def close(self) -> None:
-        if self.mode == "human":
-            self.pg.display.quit()
+        """Release what this renderer initialised (the display, in human mode); idempotent."""
+        if self._open and self.mode == "human":
+            _release_display(self.pg)
+        self._open = False

@@ -4,7 +4,8 @@ gotoball: ``progress`` (reduction of the true robot-to-ball gap, m, x ``progress
 ``collision`` (-``collision_penalty`` per new collision), ``time`` (-``time_penalty`` per step),
 ``success`` (+``success_bonus`` on reaching the ball). match: ``goal`` (+-``goal_reward`` for a goal
 by / against the agent's team), ``ball_progress`` (the ball's approach to the opponent goal, m, x
-``ball_progress_weight``), ``collision``, ``time``. The reward is the sum of the terms.
+``ball_progress_weight``), ``collision``, ``time``. The reward is the sum of the terms. On a
+restart step the env passes the distances at the ball's position before the restart teleport.
 """
 
 from __future__ import annotations

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from soccer_env.config import RobotConfig
+from soccer_env.geometry import wrap_angle
 
 
 @dataclass(frozen=True)
@@ -68,11 +69,6 @@ def world_to_body(theta: np.ndarray, v_world: np.ndarray) -> np.ndarray:
     out[:, 1] = -s * v_world[:, 0] + c * v_world[:, 1]
     out[:, 2] = v_world[:, 2]
     return out
-
-
-def wrap_angle(theta: np.ndarray | float) -> np.ndarray | float:
-    """Wrap to (-pi, pi]."""
-    return np.pi - np.mod(np.pi - theta, 2.0 * np.pi)
 
 
 class KinematicRobots:

@@ -7,8 +7,9 @@ discs (they walk where their behaviour says; robots cannot push them); an inacti
 removed from the space. The ball is a dynamic disc slowed by rolling resistance. Collisions
 (robot vs robot, human or wall) are counted by :class:`soccer_env.collisions.ContactCounter`.
 
-The world pickles by snapshotting body states and rebuilding the space (collision callbacks are
-bound methods, never lambdas).
+The world pickles by snapshotting body states and rebuilding the space
+(:mod:`soccer_env.world_pickle`; collision callbacks are bound methods, never lambdas). Body
+access goes through the pymunk C bindings where available (:mod:`soccer_env.pymunk_fastpath`).
 """
 
 from __future__ import annotations
@@ -21,66 +22,18 @@ import pymunk
 
 from soccer_env.collisions import BALL, HUMAN, ROBOT, WALL, ContactCounter
 from soccer_env.config import FieldConfig, PhysicsConfig, RobotConfig
+from soccer_env.geometry import wrap_angle
+from soccer_env.pymunk_fastpath import get_angle as _get_angle
+from soccer_env.pymunk_fastpath import get_pos as _get_pos
+from soccer_env.pymunk_fastpath import get_vel as _get_vel
+from soccer_env.pymunk_fastpath import get_w as _get_w
+from soccer_env.pymunk_fastpath import handle as _handle
+from soccer_env.pymunk_fastpath import set_vel as _set_vel
+from soccer_env.pymunk_fastpath import set_w as _set_w
+from soccer_env.pymunk_fastpath import space_stepper as _space_stepper
 from soccer_env.robot import MotionLimits
 from soccer_env.state import WorldState
-
-# Hot-path accessors. pymunk's properties build a Vec2d and go through a typing mixin on every
-# access; its C bindings are ~3x cheaper. They take a handle (`body._body` for the bindings, the
-# Body itself for the public fallback) and return/accept anything with .x/.y or an (x, y) tuple.
-try:
-    from pymunk._chipmunk_cffi import lib as _cp
-
-    _get_pos, _get_vel = _cp.cpBodyGetPosition, _cp.cpBodyGetVelocity
-    _get_angle, _get_w = _cp.cpBodyGetAngle, _cp.cpBodyGetAngularVelocity
-    _set_vel, _set_w = _cp.cpBodySetVelocity, _cp.cpBodySetAngularVelocity
-
-    def _handle(body: pymunk.Body) -> Any:
-        return body._body
-
-    def _space_stepper(space: pymunk.Space) -> Any:
-        """``space.step`` without its Python bookkeeping when there is none to do.
-
-        pymunk's ``Space.step`` checks newly added bodies, locks the space and then runs
-        deferred adds/removes and post-step callbacks; the world's collision callbacks never
-        defer anything, so after the first step only the C step remains. Whenever some
-        bookkeeping is pending this falls back to ``Space.step``."""
-        c_step, handle = _cp.cpSpaceStep, space._space
-        slow = space.step
-        if space.threaded or not all(
-            hasattr(space, a)
-            for a in ("_bodies_to_check", "_add_later", "_remove_later", "_post_step_callbacks")
-        ):
-            return slow
-
-        def step(dt: float) -> None:
-            if (
-                space._bodies_to_check
-                or space._add_later
-                or space._remove_later
-                or space._post_step_callbacks
-                or space._removed_shapes
-            ):
-                slow(dt)
-                return
-            space._locked = True
-            try:
-                c_step(handle, dt)
-            finally:
-                space._locked = False
-
-        return step
-
-except (ImportError, AttributeError):  # pragma: no cover - other pymunk builds
-    _get_pos, _get_vel = pymunk.Body.position.fget, pymunk.Body.velocity.fget
-    _get_angle, _get_w = pymunk.Body.angle.fget, pymunk.Body.angular_velocity.fget
-    _set_vel, _set_w = pymunk.Body.velocity.fset, pymunk.Body.angular_velocity.fset
-
-    def _handle(body: pymunk.Body) -> Any:
-        return body
-
-    def _space_stepper(space: pymunk.Space) -> Any:
-        return space.step
-
+from soccer_env.world_pickle import world_getstate, world_setstate
 
 WALL_THICKNESS = 0.05  # m, segment radius
 DRIVE_ACCEL = 30.0  # m/s^2, force cap of the drive joint per kg: how hard a robot can push
@@ -308,7 +261,7 @@ class World:
         if gap > cfg.kick_reach:
             return False
         angle = _get_angle(body)
-        bearing = (math.atan2(dy, dx) - angle + math.pi) % (2 * math.pi) - math.pi
+        bearing = wrap_angle(math.atan2(dy, dx) - angle)
         if abs(bearing) > cfg.kick_cone:
             return False
         c, s = math.cos(angle), math.sin(angle)
@@ -324,7 +277,7 @@ class World:
         vectorised reference the tests compare against)."""
         dt = self.dt
         robots = self._robot_handles
-        ball = _handle(self.ball_body)
+        ball = self._ball_handle
         decel = self.physics.ball_rolling_decel
         damping = self.physics.ball_damping
         sx, sy, sw = (self.limits.a_max * dt).tolist()
@@ -392,6 +345,11 @@ class World:
             return "out"
         return None
 
+    def ball_position(self) -> tuple[float, float]:
+        """The ball's current position (m), read without a snapshot."""
+        p = _get_pos(self._ball_handle)
+        return (p.x, p.y)
+
     def place_ball(self, position: np.ndarray) -> None:
         self.ball_body.position = (float(position[0]), float(position[1]))
         self.ball_body.velocity = (0.0, 0.0)
@@ -414,14 +372,14 @@ class World:
         :meth:`WorldState.body_active` would compute, built in one pass (hot path)."""
         nr, nh = self.n_robots, self.n_humans
         flat: list[float] = []
-        two_pi, pi = 2.0 * math.pi, math.pi
+        wrap = wrap_angle
         for h in self._robot_handles:
             p, v = _get_pos(h), _get_vel(h)
-            flat += (p.x, p.y, (_get_angle(h) + pi) % two_pi - pi, v.x, v.y, _get_w(h))
+            flat += (p.x, p.y, wrap(_get_angle(h)), v.x, v.y, _get_w(h))
         for h in self._human_handles:
             p, v = _get_pos(h), _get_vel(h)
             flat += (p.x, p.y, 0.0, v.x, v.y, 0.0)
-        ball = _handle(self.ball_body)
+        ball = self._ball_handle
         bp, bv = _get_pos(ball), _get_vel(ball)
         flat += (bp.x, bp.y, bv.x, bv.y)
         arr = np.array(flat)
@@ -454,57 +412,7 @@ class World:
         return state, bodies, rows[:, 3:5].copy(), body_active
 
     def __getstate__(self) -> dict[str, Any]:
-        d = self.__dict__.copy()
-        snap = {
-            "robots": [
-                (tuple(b.position), b.angle, tuple(b.velocity), b.angular_velocity)
-                for b in self.robot_bodies
-            ],
-            "humans": [(tuple(b.position), tuple(b.velocity)) for b in self.human_bodies],
-            "ball": (tuple(self.ball_body.position), tuple(self.ball_body.velocity)),
-            "contacts": self.contacts.snapshot(),
-        }
-        for key in (
-            "contacts",
-            "space",
-            "walls",
-            "robot_bodies",
-            "control_bodies",
-            "_shape_robot",
-            "human_bodies",
-            "human_shapes",
-            "ball_body",
-            "ball_shape",
-            "_shape_human",
-            "_robot_handles",
-            "_control_handles",
-            "_human_handles",
-            "_ball_handle",
-            "_space_step",
-        ):
-            d.pop(key, None)
-        d["_snapshot"] = snap
-        return d
+        return world_getstate(self)
 
     def __setstate__(self, d: dict[str, Any]) -> None:
-        snap = d.pop("_snapshot")
-        names = (
-            "v_body",
-            "command",
-            "last_kick",
-            "time",
-            "human_active",
-            "_angles",
-        )
-        keep = {k: d[k] for k in names}
-        self.__dict__.update(d)
-        self._build()
-        for body, (pos, ang, vel, w) in zip(self.robot_bodies, snap["robots"], strict=True):
-            body.position, body.angle, body.velocity, body.angular_velocity = pos, ang, vel, w
-        for body, (pos, vel) in zip(self.human_bodies, snap["humans"], strict=True):
-            body.position, body.velocity = pos, vel
-        self.ball_body.position, self.ball_body.velocity = snap["ball"]
-        for j, act in enumerate(keep.pop("human_active")):
-            self.set_human_active(j, bool(act))
-        self.__dict__.update(keep)
-        self.contacts.restore(snap["contacts"], self.time)
+        world_setstate(self, d)

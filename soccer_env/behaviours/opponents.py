@@ -25,6 +25,7 @@ from soccer_env.behaviours.skill import (
     search,
     turn_and_run,
 )
+from soccer_env.geometry import wrap_angle
 from soccer_env.state import Percept, WorldState
 
 
@@ -68,8 +69,7 @@ class BallChaser(ScriptedRobot):
 
 
 def _bearing(pose: np.ndarray, point: np.ndarray) -> float:
-    a = math.atan2(point[1] - pose[1], point[0] - pose[0]) - pose[2]
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
+    return wrap_angle(math.atan2(point[1] - pose[1], point[0] - pose[0]) - pose[2])
 
 
 class _TargetTracker(ScriptedRobot):

@@ -15,6 +15,7 @@ from numbers import Real
 
 import numpy as np
 
+from soccer_env.geometry import wrap_angle
 from soccer_env.state import Percept, WorldState
 
 # The env's default robot limits (issue 2, paper section III-A); the env clips to the robot's own.
@@ -129,10 +130,6 @@ class ScriptedRobot:
         raise NotImplementedError
 
 
-def wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
 def turn_and_run(
     pose: np.ndarray, target: np.ndarray, v_max: float, slow_radius: float = 0.5
 ) -> np.ndarray:
@@ -170,7 +167,7 @@ def hold(pose: np.ndarray, target: np.ndarray, face: np.ndarray, v_max: float) -
     if abs(vy) > VY_MAX:
         scale = min(scale, VY_MAX / abs(vy))
     heading = math.atan2(face[1] - pose[1], face[0] - pose[0])
-    omega = 3.0 * wrap(heading - pose[2])
+    omega = 3.0 * wrap_angle(heading - pose[2])
     return np.array([vx * scale, vy * scale, omega, 0.0])
 
 

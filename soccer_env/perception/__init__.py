@@ -26,9 +26,9 @@ def make_perception(config: Any = None, *, dt: float) -> Perception:
         return NoisyPerception(PerceptionConfig.preset(config), dt=dt)
     if isinstance(config, Mapping):
         return NoisyPerception(PerceptionConfig.from_dict(dict(config)), dt=dt)
-    raise TypeError(
-        "perception: expected None, a PerceptionConfig, a dict or a preset name "
-        f"{list(PRESETS)}, got {type(config).__name__}"
+    raise ValueError(
+        "perception must be None, a PerceptionConfig, a dict or a preset name "
+        f"{list(PRESETS)}, got {type(config).__name__} {config!r}"
     )
 
 

@@ -24,17 +24,14 @@ from __future__ import annotations
 
 import cmath
 import math
+from collections import deque
 
 import numpy as np
 
+from soccer_env.geometry import wrap_angle
 from soccer_env.perception.config import PerceptionConfig
 
 BLOCK = 128  # control steps of pose noise generated at once
-
-
-def wrap_angle(a: np.ndarray) -> np.ndarray:
-    """Wrap to [-pi, pi)."""
-    return (a + np.pi) % (2.0 * np.pi) - np.pi
 
 
 class PoseEstimator:
@@ -81,7 +78,9 @@ class PoseEstimator:
         self._jumps_before = 0  # relocalisation events in earlier blocks
         self._jump_cum = np.zeros(BLOCK, dtype=np.int64)  # cumulative events in this block
         self._k = BLOCK  # next row of the current block; BLOCK = exhausted
-        self._hist: list[tuple[np.ndarray, np.ndarray]] = []
+        # The last latency_steps estimates, oldest first.
+        lat = self.config.latency_steps
+        self._hist: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=max(lat, 1))
         self._last: tuple[int, np.ndarray | None, np.ndarray | None] = (0, None, None)
         self._err = np.zeros((BLOCK, n_robots, 3))
 
@@ -149,8 +148,9 @@ class PoseEstimator:
             # Before the first k steps exist, the robot believes its first estimate (copies:
             # every array is handed out once, so returned estimates never share memory).
             hist.extend([(est.copy(), vel.copy()) for _ in range(lat)])
+        oldest = hist.popleft()  # exactly k steps old
         hist.append((est, vel))
-        return hist.pop(0)  # exactly k steps old
+        return oldest
 
     def last_error(self) -> np.ndarray:
         """The undelayed (n, 3) error (sway + bias + white) added at the last step."""

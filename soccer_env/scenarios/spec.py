@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from soccer_env.config import unknown_key_error
+from soccer_env.config import FieldConfig, unknown_key_error
 
 EXTERNAL = "external"
 TEAMS = ("blue", "red")
@@ -187,13 +187,58 @@ def load_scenario(path: str | Path) -> Scenario:
         return scenario_from_dict(tomllib.load(fh))
 
 
+def check_scenario_fits(scenario: Scenario, field: FieldConfig) -> None:
+    """``ValueError`` (naming the scenario, the entry and the allowed range) unless every start
+    placement lies on the pitch: robot and ball positions and regions inside the field lines,
+    humans (who may wait off the pitch, as at :func:`~soccer_env.behaviours.humans.parking_spot`)
+    inside the walls of the run-off border: the whole disc of an active human, the centre of an
+    inactive one (it is not in the physics space until it becomes active). The env calls this when
+    it is built."""
+    hl, hw = field.length / 2.0, field.width / 2.0
+
+    def check(entry: str, where: str, xs: tuple[float, float], ys: tuple[float, float], margin):
+        lx, ly = hl + margin, hw + margin
+        if min(xs) < -lx or max(xs) > lx or min(ys) < -ly or max(ys) > ly:
+            raise ValueError(
+                f"scenario {scenario.name!r}: {entry} must lie {where}: x in [{-lx:g}, {lx:g}] m "
+                f"and y in [{-ly:g}, {ly:g}] m, got x {_span(xs)}, y {_span(ys)}"
+            )
+
+    def spans(point: tuple[float, ...] | None, region: tuple[float, ...] | None):
+        if point is not None:
+            return (point[0], point[0]), (point[1], point[1]), "position"
+        assert region is not None
+        return (region[0], region[1]), (region[2], region[3]), "region"
+
+    lines = "inside the field lines"
+    for name, r in zip(scenario.robot_names(), scenario.robots, strict=True):
+        xs, ys, kind = spans(r.pose, r.region)
+        check(f"robot {name} {'pose' if kind == 'position' else kind}", lines, xs, ys, 0.0)
+    for j, h in enumerate(scenario.humans):
+        xs, ys, kind = spans(h.position, h.region)
+        if h.active:  # a disc in the space: all of it inside the walls
+            inside = f"inside the walls ({field.border:g} m run-off less its radius {h.radius:g} m)"
+            margin = field.border - h.radius
+        else:  # off the pitch and out of the space until its behaviour brings it on
+            inside = f"inside the walls ({field.border:g} m run-off; inactive: centre only)"
+            margin = field.border
+        check(f"human {j} {kind}", inside, xs, ys, margin)
+    xs, ys, kind = spans(scenario.ball, scenario.ball_region)
+    check(f"ball {kind}", lines, xs, ys, 0.0)
+
+
+def _span(v: tuple[float, float]) -> str:
+    return f"{v[0]:g}" if v[0] == v[1] else f"[{v[0]:g}, {v[1]:g}]"
+
+
 def sample_start(
     scenario: Scenario, rng: np.random.Generator, robot_radius: float, ball_radius: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Draw a start: robot poses ``(n_r, 3)``, human positions ``(n_h, 2)``, ball ``(2,)``.
 
     Fixed placements are used as given; region placements are drawn uniformly, retrying (up to
-    100 times) to keep 5 cm clear of everything placed before them.
+    100 times) to keep 5 cm clear of everything placed before them; ``ValueError`` naming the
+    scenario and the body if no draw is clear (the region is too crowded).
     """
     placed: list[tuple[float, float, float]] = []  # (x, y, r) of bodies placed so far
     fixed_r = [(r.pose[0], r.pose[1], robot_radius) for r in scenario.robots if r.pose]
@@ -202,28 +247,31 @@ def sample_start(
     if scenario.ball is not None:
         placed.append((scenario.ball[0], scenario.ball[1], ball_radius))
 
-    def draw(region: tuple[float, ...], radius: float) -> tuple[float, float]:
-        x = y = 0.0
+    def draw(region: tuple[float, ...], radius: float, body: str) -> tuple[float, float]:
         for _ in range(100):
             x = float(rng.uniform(region[0], region[1]))
             y = float(rng.uniform(region[2], region[3]))
             if all(math.hypot(x - px, y - py) >= radius + pr + 0.05 for px, py, pr in placed):
-                break
-        placed.append((x, y, radius))
-        return x, y
+                placed.append((x, y, radius))
+                return x, y
+        raise ValueError(
+            f"scenario {scenario.name!r}: no start for {body} in region {region} clear of the "
+            "bodies placed before it (100 draws, 5 cm clearance): enlarge or move the region"
+        )
 
     ball = np.array(scenario.ball if scenario.ball is not None else (0.0, 0.0), dtype=float)
     if scenario.ball_region is not None:
-        ball = np.array(draw(scenario.ball_region, ball_radius))
+        ball = np.array(draw(scenario.ball_region, ball_radius, "the ball"))
     poses = np.zeros((len(scenario.robots), 3))
+    names = scenario.robot_names()
     for i, r in enumerate(scenario.robots):
         if r.pose is not None:
             poses[i] = r.pose
         else:
-            x, y = draw(r.region, robot_radius)
+            x, y = draw(r.region, robot_radius, f"robot {names[i]}")
             theta = r.heading if r.heading is not None else float(rng.uniform(-math.pi, math.pi))
             poses[i] = (x, y, theta)
     humans = np.zeros((len(scenario.humans), 2))
     for j, h in enumerate(scenario.humans):
-        humans[j] = h.position if h.position is not None else draw(h.region, h.radius)
+        humans[j] = h.position if h.position is not None else draw(h.region, h.radius, f"human {j}")
     return poses, humans, ball

@@ -111,7 +111,7 @@ def test_make_perception_accepts_every_form() -> None:
         model = make_perception(value, dt=0.05)
         assert isinstance(model, NoisyPerception)
     assert make_perception({"p_miss": 0.2}, dt=0.05).config.p_miss == 0.2
-    with pytest.raises(TypeError, match="perception"):
+    with pytest.raises(ValueError, match=r"perception must be None, .*'default'.*got int 3"):
         make_perception(3, dt=0.05)
     with pytest.raises(ValueError, match="dt"):
         make_perception("default", dt=0.0)

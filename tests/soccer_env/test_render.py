@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 
 import gymnasium
 import numpy as np
@@ -62,3 +64,62 @@ def test_overlay_validation_and_no_render_mode():
     env = soccer_env.parallel_env()
     env.reset(seed=0)
     assert env.render() is None
+
+
+_NO_SIDE_EFFECTS = """
+import os, pygame, soccer_env
+env = soccer_env.parallel_env(task="match", render_mode="rgb_array")
+env.reset(seed=0)
+assert env.render().shape == (550, 800, 3)
+assert "SDL_VIDEODRIVER" not in os.environ, os.environ["SDL_VIDEODRIVER"]
+assert not pygame.display.get_init() and not pygame.get_init()
+env.close()
+print("ok")
+"""
+
+
+def test_rgb_array_needs_no_display_and_changes_nothing_process_wide():
+    # A fresh interpreter with no video driver or display configured at all.
+    env = {k: v for k, v in os.environ.items() if k not in ("SDL_VIDEODRIVER", "DISPLAY")}
+    out = subprocess.run(
+        [sys.executable, "-c", _NO_SIDE_EFFECTS], env=env, capture_output=True, text=True
+    )
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr
+
+
+def test_human_mode_opens_and_closes_its_display():
+    import pygame
+
+    assert os.environ["SDL_VIDEODRIVER"] == "dummy"  # headless window
+    pygame.display.quit()  # start from a process without a display
+    a = soccer_env.parallel_env(render_mode="human")
+    b = soccer_env.parallel_env(render_mode="human", physics={"control_hz": 10.0})
+    a.reset(seed=0)
+    b.reset(seed=0)
+    assert a.metadata["render_fps"] == 20 and b.metadata["render_fps"] == 10
+    assert b._renderer.fps == 10
+    assert pygame.display.get_init()
+    a.close()
+    assert pygame.display.get_init()  # b still draws on it
+    b.close()
+    b.close()  # idempotent
+    assert not pygame.display.get_init()
+    # A display the application opened itself stays open.
+    pygame.display.init()
+    c = soccer_env.parallel_env(render_mode="human")
+    c.reset(seed=0)
+    c.close()
+    assert pygame.display.get_init()
+    pygame.display.quit()
+
+
+def test_render_fps_follows_the_control_rate():
+    from soccer_env.env import SoccerParallelEnv
+    from soccer_env.gym_envs import SoccerGymEnv
+
+    env = gymnasium.make("soccer_env/GoToBall-v0", physics={"control_hz": 25.0})
+    assert env.unwrapped.metadata["render_fps"] == 25
+    assert env.unwrapped.par.metadata["render_fps"] == 25
+    # The class-level metadata (what the API checkers read) keeps the default config's rate.
+    assert SoccerParallelEnv.metadata["render_fps"] == 20 == SoccerGymEnv.metadata["render_fps"]
+    env.close()

@@ -191,3 +191,60 @@ def test_random_scenario_runs_in_the_env_with_noise():
         obs, *_ = env.step({"blue_0": np.array([0.5, 0.0, 0.2, 0.0], np.float32)})
         assert env.observation_space("blue_0").contains(obs["blue_0"])
     assert type(env._perception).__name__ != "PerfectPerception"
+
+
+def _one_robot(**robot):
+    return {"name": "edge_case", "robots": [{"team": "blue", **robot}]}
+
+
+@pytest.mark.parametrize(
+    ("scenario", "entry"),
+    [
+        (_one_robot(pose=(7.5, 0.0, 0.0)), r"robot blue_0 pose must lie inside the field lines"),
+        (_one_robot(region=(-8.0, -6.0, -1.0, 1.0)), r"robot blue_0 region must lie inside"),
+        ({**_one_robot(pose=(0.0, 0.0, 0.0)), "ball": (0.0, 4.7)}, r"ball position must lie"),
+        (
+            {**_one_robot(pose=(0.0, 0.0, 0.0)), "humans": [{"position": (0.0, 5.4)}]},
+            r"human 0 position must lie inside the walls",
+        ),
+    ],
+)
+def test_placements_off_the_pitch_are_rejected_when_the_env_is_built(scenario, entry):
+    with pytest.raises(ValueError, match=rf"scenario 'edge_case': {entry}.*x in \[") as err:
+        soccer_env.parallel_env(scenario=scenario)
+    assert "got x" in str(err.value)
+
+
+def test_placements_on_the_lines_and_parked_humans_are_accepted():
+    from soccer_env.behaviours.humans import parking_spot
+
+    park = parking_spot(soccer_env.FieldConfig().geometry, 0).tolist()
+    scenario = {
+        "name": "edge_ok",
+        "robots": [{"team": "blue", "pose": (7.0, -4.5, 0.0)}],
+        "ball": (-7.0, 4.5),
+        "humans": [{"position": park, "radius": 0.3}, {"position": (0.0, 5.4), "active": False}],
+    }
+    env = soccer_env.parallel_env(scenario=scenario)
+    env.reset(seed=0)
+    # A larger field moves the allowed range with it.
+    wide = {**_one_robot(pose=(7.5, 0.0, 0.0))}
+    soccer_env.parallel_env(scenario=wide, field={"length": 16.0})
+
+
+def test_crowded_region_raises_instead_of_overlapping():
+    crowded = {
+        "name": "too_crowded",
+        "ball": (3.0, 0.0),
+        "robots": [{"team": "blue", "region": (0.0, 0.2, 0.0, 0.2)} for _ in range(3)],
+    }
+    env = soccer_env.parallel_env(scenario=crowded)
+    with pytest.raises(ValueError, match=r"scenario 'too_crowded': no start for robot blue_1"):
+        env.reset(seed=0)
+
+
+def test_every_named_scenario_samples_clear_starts():
+    for name in available_scenarios():
+        env = soccer_env.parallel_env(scenario=name)
+        for seed in range(50):
+            env.reset(seed=seed)  # raises if some body found no clear spot
