@@ -105,6 +105,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="markdown report path (plots go beside it in <stem>_plots/); none if omitted",
     )
+    p.add_argument(
+        "--append",
+        default=None,
+        metavar="MARKDOWN",
+        help="a markdown file appended to the --out report (e.g. the reading of the results)",
+    )
     p.add_argument("--summary-json", default=None, help="also write the summary rows as JSON")
     p.add_argument(
         "--record",
@@ -137,6 +143,8 @@ def main(argv: list[str] | None = None) -> int:
         if not isinstance(kwargs, dict):
             raise ValueError("--controller-kwargs must be a JSON object {name: {kwargs}}")
         specs = [(c, c, kwargs.get(c, {})) for c in args.controllers]
+        if args.append and not Path(args.append).is_file():
+            raise ValueError(f"--append: no such markdown file {args.append!r}")
         perception = None if args.perception in ("truth", "None") else args.perception
         records = Path(args.records)
         if args.overwrite and records.exists() and not args.resume:
@@ -177,7 +185,10 @@ def main(argv: list[str] | None = None) -> int:
         # "<stem>_plots", not "<stem>/": the repo ignores every "results/" directory.
         pngs = plot(result, out.parent / f"{out.stem}_plots", prefix="eval")
         command = "python -m scripts.evaluate " + shlex.join(sys.argv[1:] if argv is None else argv)
-        write_markdown(result, out, command.strip(), pngs, elapsed, resumed=result.resumed)
+        appendix = Path(args.append).read_text(encoding="utf-8") if args.append else ""
+        write_markdown(
+            result, out, command.strip(), pngs, elapsed, resumed=result.resumed, appendix=appendix
+        )
         print(f"report: {out}")
     return 0
 

@@ -169,8 +169,10 @@ def write_markdown(
     plots: Sequence[Path] = (),
     elapsed: float = 0.0,
     resumed: int = 0,
+    appendix: str = "",
 ) -> Path:
-    """A results page: the command, settings, the table and the plots (paths relative to it)."""
+    """A results page: the command, settings, the table and the plots (paths relative to it),
+    then ``appendix`` (markdown written by people: the reading of the numbers)."""
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     s = result.settings
@@ -210,6 +212,8 @@ def write_markdown(
     for q in plots:
         rel = os.path.relpath(q, p.parent)
         lines += [f"![{Path(q).stem}]({rel})", ""]
+    if appendix:
+        lines += [appendix.rstrip(), ""]
     p.write_text("\n".join(lines), encoding="utf-8")
     return p
 

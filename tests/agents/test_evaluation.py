@@ -174,6 +174,8 @@ def test_cli_writes_records_table_markdown_and_plots(tmp_path, capsys):
     from agents.evaluation.cli import main
 
     out = tmp_path / "results.md"
+    reading = tmp_path / "reading.md"
+    reading.write_text("## Reading\n\nThe planner wins on collisions.\n")
     code = main(
         [
             "--controllers",
@@ -195,6 +197,8 @@ def test_cli_writes_records_table_markdown_and_plots(tmp_path, capsys):
             "random:gotoball_default:0",
             "--video-dir",
             str(tmp_path / "v"),
+            "--append",
+            str(reading),
         ]
     )
     assert code == 0
@@ -202,6 +206,7 @@ def test_cli_writes_records_table_markdown_and_plots(tmp_path, capsys):
     assert "straight_chaser" in printed and "t_ball med" in printed
     text = out.read_text()
     assert "python -m scripts.evaluate" in text and "| straight_chaser |" in text
+    assert text.rstrip().endswith("The planner wins on collisions.")  # --append goes last
     pngs = sorted(p.name for p in (tmp_path / "results_plots").glob("*.png"))
     assert pngs == [
         "eval_collisions.png",
@@ -213,3 +218,5 @@ def test_cli_writes_records_table_markdown_and_plots(tmp_path, capsys):
     assert json.loads((tmp_path / "s.json").read_text())[0]["controller"] == "straight_chaser"
     assert main(["--controllers", "nope", "--no-progress"]) == 2
     assert "unknown controller 'nope'" in capsys.readouterr().err
+    assert main(["--append", str(tmp_path / "missing.md"), "--no-progress"]) == 2
+    assert "--append: no such markdown file" in capsys.readouterr().err
