@@ -60,19 +60,10 @@ def perfect_percepts(
     ball[:] = state.ball_position  # one row per percept
     if gather is not None:
         obst, ovel, ids_all = bodies[gather], bvel[gather], gather.copy()
-        return [
-            Percept(
-                pose=pose[i],
-                velocity=vel[i],
-                ball=ball[i],
-                ball_visible=True,
-                ball_age=0.0,
-                obstacles=obst[i],
-                obstacle_velocity=ovel[i],
-                obstacle_ids=ids_all[i],
-            )
-            for i in range(len(others))
-        ]
+    else:
+        obst = [bodies[ids] for ids in others]
+        ovel = [bvel[ids] for ids in others]
+        ids_all = [ids.copy() for ids in others]
     return [
         Percept(
             pose=pose[i],
@@ -80,11 +71,11 @@ def perfect_percepts(
             ball=ball[i],
             ball_visible=True,
             ball_age=0.0,
-            obstacles=bodies[ids],
-            obstacle_velocity=bvel[ids],
-            obstacle_ids=ids.copy(),
+            obstacles=obst[i],
+            obstacle_velocity=ovel[i],
+            obstacle_ids=ids_all[i],
         )
-        for i, ids in enumerate(others)
+        for i in range(len(others))
     ]
 
 
