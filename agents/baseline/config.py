@@ -41,6 +41,8 @@ class BaselineConfig:
         see :class:`agents.baseline.obstacles.ObstacleMemory`.
     :ivar camera_fov: the camera's full field of view, for the memory [rad], in (0, 2 pi].
     :ivar kick: request a kick when at the ball.
+    :ivar mpc: the tracker's settings; ``None``: defaults with ``max_obstacles`` 4 (LMPC) or 8
+        (NMPC) nearest keep-out circles as the MPC's collision constraints.
     """
 
     mpc_kind: str = "linear"
@@ -60,7 +62,12 @@ class BaselineConfig:
     trajectory: TrajectoryConfig = field(
         default_factory=lambda: TrajectoryConfig(nominal_speed=1.2, turn_rate=1.5)
     )
-    mpc: MPCConfig = field(default_factory=MPCConfig)
+    # None: MPCConfig(max_obstacles=4) for the LMPC, 8 for the NMPC. The LMPC's 4 nearest
+    # keep-out circles are its collision constraints (DAVG plans around all of them): on the
+    # 840-episode report its records were identical to 8 slots, and with 8 perceived bodies its
+    # QP takes 0.28 instead of 0.32 ms. The NMPC with 4 slots collided 2 more times in 20
+    # paper_fig10 episodes, so it keeps 8.
+    mpc: MPCConfig | None = None
 
     def __post_init__(self) -> None:
         if self.mpc_kind not in MPC_KINDS:
@@ -93,10 +100,19 @@ class BaselineConfig:
         object.__setattr__(self, "search_points", tuple((float(x), float(y)) for x, y in sp))
         if not isinstance(self.kick, bool):
             raise ValueError(f"kick must be a bool, got {self.kick!r}")
+        if self.mpc is not None and not isinstance(self.mpc, MPCConfig):
+            raise ValueError(f"mpc must be an MPCConfig or None, got {self.mpc!r}")
         for name, cls in (
             ("davg", DAVGConfig),
             ("trajectory", TrajectoryConfig),
-            ("mpc", MPCConfig),
         ):
             if not isinstance(getattr(self, name), cls):
                 raise ValueError(f"{name} must be a {cls.__name__}, got {getattr(self, name)!r}")
+
+    @property
+    def mpc_config(self) -> MPCConfig:
+        """``mpc``, or the default for ``mpc_kind`` when it is None (resolved on use, so
+        ``dataclasses.replace(cfg, mpc_kind=...)`` picks the right default)."""
+        if self.mpc is not None:
+            return self.mpc
+        return MPCConfig(max_obstacles=4 if self.mpc_kind == "linear" else 8)

@@ -142,7 +142,7 @@ class DAVGMPCController(Controller):
         self._obstacles = ObstacleConverter(r.radius, cfg.margin, cfg.obstacle_range)
         bounds = (self._mapper.u_min, self._mapper.u_max)
         if self.mpc is None or bounds != self._mpc_bounds:
-            mpc_cfg = dataclasses.replace(cfg.mpc, u_min=bounds[0], u_max=bounds[1])
+            mpc_cfg = dataclasses.replace(cfg.mpc_config, u_min=bounds[0], u_max=bounds[1])
             cls = LinearMPC if cfg.mpc_kind == "linear" else NonlinearMPC
             self.mpc = cls(mpc_cfg)
             self._mpc_bounds = bounds

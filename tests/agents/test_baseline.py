@@ -3,6 +3,8 @@ estimate enters a keep-out circle, the Fig. 13 overlay, and the on_invalidation 
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -11,7 +13,7 @@ from agents.baseline import BaselineConfig, DAVGMPCController, ObstacleConverter
 from agents.baseline.replan import project_on_polyline, segments_clear
 from agents.baseline.search import SearchPattern
 from agents.scripted import PotentialField
-from planners.mpc import MPCSolution, MPCStatus
+from planners.mpc import MPCConfig, MPCSolution, MPCStatus
 
 ROBOT = {
     "radius": 0.3,
@@ -145,7 +147,7 @@ def test_command_is_continuous_when_noise_moves_the_estimate_into_a_keep_out_cir
 
 
 class FailingMPC:
-    config = BaselineConfig().mpc
+    config = BaselineConfig().mpc_config
 
     def __init__(self):
         self.calls = 0
@@ -290,3 +292,15 @@ def test_replan_geometry_helpers_against_hand_values():
 def test_validation_messages_name_the_argument_and_the_allowed_range(make, pattern):
     with pytest.raises(ValueError, match=pattern):
         make()
+
+
+def test_mpc_obstacle_slots_default_follows_the_mpc_kind():
+    """LMPC: the 4 nearest keep-out circles; NMPC keeps 8 — also when the kind is overridden."""
+    assert agents.make("davg_lmpc").config.mpc_config.max_obstacles == 4
+    assert agents.make("davg_nmpc").config.mpc_config.max_obstacles == 8
+    cfg = dataclasses.replace(BaselineConfig(), mpc_kind="nonlinear")
+    assert cfg.mpc_config.max_obstacles == 8
+    mine = MPCConfig(max_obstacles=6)
+    assert BaselineConfig(mpc=mine).mpc_config is mine
+    with pytest.raises(ValueError, match="mpc must be an MPCConfig or None"):
+        BaselineConfig(mpc="fast")
