@@ -125,14 +125,7 @@ def _active_numpy(
     normals: np.ndarray,
     tol: float,
 ) -> tuple[np.ndarray, tuple[float, float, float, float]]:
-    """Indices of the active obstacles and the final box ``(s0, s1, t0, t1)`` in the S–G frame.
-
-    :param start: (2,) start point S [m].
-    :param goal: (2,) goal point G [m], distinct from S.
-    :param centers: (K, 2) centres of all obstacle polygons [m].
-    :param apothems: (K,) their apothems ``r + inflation`` [m].
-    :param normals: (n, 2) the shared edge normals (:class:`planners.geometry.Polygons`).
-    :param tol: closed-set margin [m].
+    """:func:`active_obstacles` for many obstacles (same arguments and result), vectorised.
 
     The separating-axis test of :func:`planners.geometry.polygons_touch_box`, with everything that
     does not depend on the box computed once: the polygons' extents along the S–G axes, and the
