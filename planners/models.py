@@ -78,16 +78,25 @@ def rollout(x0: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
     """States ``X_0..X_N`` (N+1, 3) from ``x0`` (3,) under inputs ``u`` (N, 3).
 
     Closed form, no Python loop: the heading is a cumulative sum, and positions integrate the
-    world-frame velocity evaluated at the heading at the start of each step.
+    world-frame velocity evaluated at the heading at the start of each step. Positions are
+    handled as complex numbers ``x + iy``, the rotation ``R(theta)`` as ``exp(i theta)``: the
+    same arithmetic in fewer (small, overhead-bound) array operations.
     """
     x0 = np.asarray(x0, dtype=float)
     u = np.asarray(u, dtype=float)
-    theta = x0[2] + np.concatenate(([0.0], np.cumsum(u[:, 2]) * dt))
-    c, s = np.cos(theta[:-1]), np.sin(theta[:-1])
-    dx = (c * u[:, 0] - s * u[:, 1]) * dt
-    dy = (s * u[:, 0] + c * u[:, 1]) * dt
-    out = np.empty((u.shape[0] + 1, 3))
-    out[:, 0] = x0[0] + np.concatenate(([0.0], np.cumsum(dx)))
-    out[:, 1] = x0[1] + np.concatenate(([0.0], np.cumsum(dy)))
-    out[:, 2] = theta
+    n = u.shape[0]
+    out = np.empty((n + 1, 3))
+    out[0] = x0
+    theta = out[:, 2]
+    np.cumsum(u[:, 2], out=theta[1:])
+    theta[1:] *= dt
+    theta[1:] += x0[2]
+    vel = u[:, 0] + 1j * u[:, 1]
+    vel *= np.exp(1j * theta[:-1])
+    pos = np.cumsum(vel)
+    pos *= dt
+    out[1:, 0] = pos.real
+    out[1:, 1] = pos.imag
+    out[1:, 0] += x0[0]
+    out[1:, 1] += x0[1]
     return out

@@ -8,15 +8,14 @@ import time
 from abc import ABC, abstractmethod
 
 import numpy as np
-import osqp
 
 from planners.geometry import wrap_angle
 from planners.models import rollout
 from planners.mpc.config import MPCConfig, MPCSolution, MPCStatus
 from planners.mpc.qp_layout import QPLayout
+from planners.mpc.qp_solver import OSQPInstance
 
 _TWO_PI = 2.0 * np.pi
-_OK = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
 
 
 def _check(name: str, value: object, shape: tuple[int, ...]) -> np.ndarray:
@@ -26,7 +25,7 @@ def _check(name: str, value: object, shape: tuple[int, ...]) -> np.ndarray:
         raise ValueError(f"{name} must be a float array of shape {shape}") from exc
     if arr.shape != shape:
         raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise ValueError(f"{name} must be finite (no NaN or inf)")
     return arr
 
@@ -41,8 +40,13 @@ def unwrap_reference(x0: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
     out = np.array(x_ref, dtype=float)
     th = out[:, 2]
     d = np.diff(th)
+    shift = _TWO_PI * round((float(x0[2]) - float(th[0])) / _TWO_PI)
+    if float(np.abs(d).max(initial=0.0)) < np.pi:
+        # Already continuous (the usual case): one shift onto the branch of x0.
+        th += shift
+        return out
     d -= _TWO_PI * np.round(d / _TWO_PI)  # each step's wrapped increment (np.unwrap, faster)
-    start = th[0] + _TWO_PI * np.round((x0[2] - th[0]) / _TWO_PI)
+    start = th[0] + shift
     out[0, 2] = start
     out[1:, 2] = start + np.cumsum(d)
     return out
@@ -64,6 +68,10 @@ class CfMPCBase(ABC):
         n, m = cfg.horizon, cfg.max_obstacles
         self._lay = lay = QPLayout(n, m, cfg.Q_matrix, cfg.R_matrix, cfg.rho)
         self._q_mat, self._r_mat = cfg.Q_matrix, cfg.R_matrix
+        diagonal = all(np.count_nonzero(w - np.diag(np.diag(w))) == 0 for w in (cfg._Q, cfg._R))
+        self._diag = (
+            (np.tile(np.diag(cfg._Q), n), np.tile(np.diag(cfg._R), n)) if diagonal else None
+        )
         self._umin, self._umax = np.array(cfg.u_min), np.array(cfg.u_max)
         self._a_data = lay.a_template.copy()
         # A representative linearisation (heading 0, at rest) for the set-up data.
@@ -87,24 +95,21 @@ class CfMPCBase(ABC):
     def _setup_solver(self) -> None:
         cfg, lay = self.config, self._lay
         a_data, lower, upper = self._setup_data
-        self._solver = osqp.OSQP()
-        # A copy: OSQP's wrapper keeps the matrix and aliases its data to later updates.
-        p_triu = (lay.p_wide if self._updates_hessian else lay.p_triu).copy()
-        self._solver.setup(
-            p_triu,
-            np.zeros(lay.n_var),
-            lay.a_matrix(a_data.copy()),
+        self._qp = OSQPInstance(
+            lay.p_wide if self._updates_hessian else lay.p_triu,
+            lay.a_matrix(a_data),
             lower,
             upper,
-            verbose=False,
-            eps_abs=cfg.osqp_eps_abs,
-            eps_rel=cfg.osqp_eps_rel,
-            max_iter=cfg.osqp_max_iter,
-            polishing=cfg.osqp_polishing,
-            check_termination=cfg.osqp_check_termination,
-            warm_starting=cfg.warm_start,
+            {
+                "eps_abs": cfg.osqp_eps_abs,
+                "eps_rel": cfg.osqp_eps_rel,
+                "max_iter": cfg.osqp_max_iter,
+                "polishing": cfg.osqp_polishing,
+                "check_termination": cfg.osqp_check_termination,
+                "warm_starting": cfg.warm_start,
+                "scaling": cfg.osqp_scaling,
+            },
         )
-        self._osqp_inf = float(self._solver.constant("OSQP_INFTY"))
 
     def reset(self) -> None:
         """Forget the previous solution (warm start, fallback, OSQP's internal state)."""
@@ -194,6 +199,10 @@ class CfMPCBase(ABC):
         """``J`` of eq. (1) with wrapped heading errors; ``x`` (N+1, 3), ``slack`` of used slots."""
         e = x[1:] - x_ref[1:]
         e[:, 2] = wrap_angle(e[:, 2])
+        if self._diag is not None:  # diagonal Q and R: weighted sums of squares
+            qd, rd = self._diag
+            e *= e
+            return float(e.ravel() @ qd + (u * u).ravel() @ rd + self.config.rho * (slack @ slack))
         return float(
             np.sum((e @ self._q_mat) * e)
             + np.sum((u @ self._r_mat) * u)
@@ -218,37 +227,12 @@ class CfMPCBase(ABC):
         px: np.ndarray | None = None,
         ax: np.ndarray | None = None,
     ) -> None:
-        """``OSQP.update`` without its per-call Python bookkeeping (it keeps copies of the
-        data for its derivative feature, unused here) when the compiled solver object is
-        reachable; the public ``update`` otherwise. Same data, same result."""
-        ext = getattr(self._solver, "_solver", None)
-        if ext is None or not hasattr(ext, "update_data_vec"):
-            kw = {"q": q, "l": lower, "u": upper, "Px": px, "Ax": ax}
-            self._solver.update(**{k: v for k, v in kw.items() if v is not None})
-            return
-        if lower is not None:
-            lower = np.maximum(lower, -self._osqp_inf)
-        if upper is not None:
-            upper = np.minimum(upper, self._osqp_inf)
-        if q is not None or lower is not None or upper is not None:
-            ext.update_data_vec(q=q, l=lower, u=upper)
-        if px is not None or ax is not None:
-            ext.update_data_mat(P_x=px, P_i=None, A_x=ax, A_i=None)
+        """New QP data (any subset), unscaled units; see :class:`OSQPInstance`."""
+        self._qp.update(q, lower, upper, px, ax)
 
     def _qp_solve(self) -> tuple[np.ndarray | None, int, np.ndarray | None, bool]:
         """Solve the current QP: (z or None on failure, OSQP iterations, duals, inaccurate)."""
-        ext = getattr(self._solver, "_solver", None)
-        if ext is None or not hasattr(ext, "solution"):
-            res = self._solver.solve(raise_error=False)
-            info, x, y = res.info, res.x, res.y
-        else:  # the compiled solver directly: the public solve() only adds a result wrapper
-            ext.solve()
-            info, x, y = ext.info, ext.solution.x, ext.solution.y
-        status = info.status_val
-        if status not in _OK or not np.all(np.isfinite(x)):
-            return None, int(info.iter), None, False
-        inaccurate = status == osqp.SolverStatus.OSQP_SOLVED_INACCURATE
-        return np.array(x), int(info.iter), np.array(y), inaccurate
+        return self._qp.solve()
 
     def _fallback(
         self, x0: np.ndarray, xr: np.ndarray, k: int, iterations: int, t0: float

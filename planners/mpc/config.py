@@ -57,8 +57,10 @@ class MPCConfig:
     osqp_eps_rel: float = 1.0e-5
     osqp_max_iter: int = 4000
     osqp_polishing: bool = False
-    osqp_check_termination: int = 10  # OSQP convergence check interval (its default 25 wastes
-    # ADMM iterations on these small QPs)
+    osqp_scaling: int = 3  # Ruiz passes OSQP redoes on every matrix update (planners.mpc.
+    # qp_solver: 3 measured as few ADMM iterations as its default 10, for half the update time)
+    osqp_check_termination: int = 5  # OSQP convergence check interval (its default 25 wastes
+    # ADMM iterations on these small QPs; 5 measured ~8% fewer than 10 on NMPC closed loops)
     # NMPC only: SQP on OSQP.
     sqp_max_iter: int = 30  # SQP iterations per solve (full mode)
     sqp_tol: float = 1.0e-3  # also stop when max |full SQP step| (m, rad, m/s, slack) <= this
@@ -85,6 +87,9 @@ class MPCConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+        s = self.osqp_scaling
+        if isinstance(s, bool) or not isinstance(s, int | np.integer) or s < 0:
+            raise ValueError(f"osqp_scaling must be an integer >= 0, got {s!r}")
         for name in ("warm_start", "osqp_polishing", "sqp_exact_hessian", "real_time"):
             # A truthy non-bool (the string "False" from a config file) would flip the mode.
             if not isinstance(getattr(self, name), bool):

@@ -84,7 +84,7 @@ class LinearMPC(CfMPCBase):
 
         self._qp_update(self._q, self._l, self._u, ax=self._a_data)
         if cfg.warm_start and self._prev_z is not None:
-            self._solver.warm_start(x=self._shifted(self._prev_z))
+            self._qp.warm_start(self._shifted(self._prev_z))
         z, iters, _, inaccurate = self._qp_solve()
         if z is None:
             return self._fallback(x0, xr, obs.shape[0], iters, t0)

@@ -241,6 +241,43 @@ class IpoptNMPC:
         return out
 
 
+def qp_profile(mpc, problems, clock=time.perf_counter) -> dict[str, float]:
+    """Per-tick QP detail of one of our MPCs, in a separate pass (its timings are not the
+    table's): QPs per tick, ADMM iterations per QP, OSQP's own C solve time per QP
+    (``info.solve_time``), the time of our OSQP calls (update + warm start + solve, wall or
+    cpu clock) and the rest of the tick, i.e. the Python work around OSQP."""
+    qp = mpc._qp
+    acc = {"qp": 0, "admm": 0, "c_solve": 0.0, "osqp_calls": 0.0, "tick": 0.0}
+
+    def timed(name, fn):
+        def wrapper(*a, **k):
+            t0 = clock()
+            out = fn(*a, **k)
+            acc["osqp_calls"] += clock() - t0
+            if name == "solve":
+                acc["qp"] += 1
+                acc["admm"] += qp.info.iter
+                acc["c_solve"] += qp.info.solve_time
+            return out
+
+        return wrapper
+
+    for name in ("update", "warm_start", "solve"):
+        setattr(qp, name, timed(name, getattr(qp, name)))
+    for p in problems:
+        t0 = clock()
+        mpc.solve(*p)
+        acc["tick"] += clock() - t0
+    k, n_qp = len(problems), max(acc["qp"], 1)
+    return {
+        "qps_per_tick": acc["qp"] / k,
+        "admm_per_qp": acc["admm"] / n_qp,
+        "c_solve_us_per_qp": acc["c_solve"] / n_qp * 1e6,
+        "osqp_us_per_tick": acc["osqp_calls"] / k * 1e6,
+        "python_us_per_tick": (acc["tick"] - acc["osqp_calls"]) / k * 1e6,
+    }
+
+
 def _time_route(route, problems, clock=time.perf_counter) -> tuple[np.ndarray, np.ndarray]:
     times, costs = [], []
     for p in problems:
@@ -253,6 +290,7 @@ def _time_route(route, problems, clock=time.perf_counter) -> tuple[np.ndarray, n
 def run(args: argparse.Namespace) -> None:
     clock = _CLOCK[args.clock]
     rows: dict[str, dict[int, float]] = {}
+    detail: dict[int, dict[str, dict[str, float]]] = {}
     agree: dict[str, list[float]] = {"lmpc": [], "nmpc": []}
     for n in args.horizons:
         cfg = MPCConfig(horizon=n, max_obstacles=2)
@@ -262,6 +300,15 @@ def run(args: argparse.Namespace) -> None:
         t_r, _ = time_ours(
             NonlinearMPC(MPCConfig(horizon=n, max_obstacles=2, real_time=True)), problems, clock
         )
+        detail[n] = {
+            "LMPC": qp_profile(LinearMPC(cfg), problems, clock),
+            "NMPC to tol": qp_profile(NonlinearMPC(cfg), problems, clock),
+            "NMPC real-time": qp_profile(
+                NonlinearMPC(MPCConfig(horizon=n, max_obstacles=2, real_time=True)),
+                problems,
+                clock,
+            ),
+        }
         t_cv, c_cv = _time_route(CvxpyLMPC(cfg, 2, args.cvxpy_solver), problems, clock)
         rows.setdefault("LMPC ours (OSQP)", {})[n] = np.median(t_l) * 1e3
         rows.setdefault(f"LMPC cvxpy+{args.cvxpy_solver}", {})[n] = np.median(t_cv) * 1e3
@@ -323,3 +370,15 @@ def run(args: argparse.Namespace) -> None:
             else ""
         )
     )
+    print(
+        "QP detail (separate instrumented pass, mean per tick): QPs/tick, ADMM iterations/QP, "
+        "OSQP C solve us/QP, us/tick in our OSQP calls (update + warm start + solve), us/tick "
+        "of Python around them"
+    )
+    for n in hs:
+        for name, d in detail[n].items():
+            print(
+                f"  N={n:<3d} {name:<15} {d['qps_per_tick']:5.2f} QPs  {d['admm_per_qp']:5.1f} it"
+                f"  {d['c_solve_us_per_qp']:6.1f} us C  {d['osqp_us_per_tick']:6.1f} us OSQP"
+                f"  {d['python_us_per_tick']:6.1f} us Python"
+            )

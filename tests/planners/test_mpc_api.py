@@ -37,6 +37,7 @@ def straight(n: int = 10, speed: float = 1.0):
         ({"sqp_kkt_tol": -1e-3}, "sqp_kkt_tol"),
         ({"warm_start": "False"}, "warm_start"),
         ({"osqp_polishing": 1}, "osqp_polishing"),
+        ({"osqp_scaling": -1}, "osqp_scaling"),
         ({"sqp_exact_hessian": None}, "sqp_exact_hessian"),
         ({"real_time": "False"}, "real_time"),
     ],
@@ -219,3 +220,43 @@ def test_unwrap_reference_is_continuous_on_the_branch_of_x0():
     np.testing.assert_allclose(out[:, 2], np.unwrap(x_ref[:, 2]) + (out[0, 2] - x_ref[0, 2]))
     assert abs(out[0, 2] - (-2.0 * np.pi + 9.1)) <= np.pi
     np.testing.assert_allclose(np.cos(out[:, 2]), np.cos(theta), atol=1e-12)
+
+
+def test_nmpc_qp_hessian_is_the_lagrangian_hessian():
+    """The SQP's QP Hessian (where no convexification is needed) equals central differences of
+    the Lagrangian gradient ``grad J + A(z)' y``, with ``A(z)`` the Jacobian written by the
+    linearisation, for random iterates and multipliers with two obstacles in use."""
+    import scipy.sparse as sp
+
+    from planners.mpc.nlp import Iterate
+
+    rng = np.random.default_rng(3)
+    mpc = NonlinearMPC(MPCConfig(max_obstacles=3))
+    lay, nlp, n = mpc._lay, mpc._nlp, 10
+    slots = np.array([[1.0, 0.3, 0.4], [2.0, -0.2, 0.5], [0.0, 0.0, 0.0]])
+    nlp.set_slots(slots, 2)
+    mpc._set_cost(rollout(np.zeros(3), np.tile([0.8, 0.0, 0.2], (n, 1)), 0.25))
+    it = Iterate(n, 3)
+
+    def lagrangian_grad(w: np.ndarray, y: np.ndarray) -> np.ndarray:
+        it.w[:] = w
+        nlp.linearise(it)
+        aty = np.bincount(lay.a_cols, nlp.a_data * y[lay.a_indices], minlength=lay.n_var)
+        return lay.p_dense @ it.z + mpc._q + aty
+
+    for _ in range(3):
+        w = rng.normal(0.0, 0.5, it.w.size)
+        y = rng.normal(0.0, 0.2, lay.n_con)
+        y[lay.r_obs : lay.r_ub] = -np.abs(y[lay.r_obs : lay.r_ub]) * 0.1
+        it.w[:] = w
+        nlp.linearise(it)
+        mpc._hessian(it, y)
+        upper = sp.csc_matrix((mpc._p_data, lay.p_wide.indices, lay.p_wide.indptr)).toarray()
+        h_qp = upper + np.triu(upper, 1).T
+        eps, h_fd = 1e-6, np.zeros_like(h_qp)
+        for i in range(lay.n_var):
+            dw = np.zeros_like(w)
+            dw[3 + i] = eps
+            h_fd[:, i] = (lagrangian_grad(w + dw, y) - lagrangian_grad(w - dw, y)) / (2 * eps)
+        assert np.linalg.eigvalsh(h_fd).min() > 0.0  # convex case: no clipping expected
+        np.testing.assert_allclose(h_qp, h_fd, atol=1e-6)

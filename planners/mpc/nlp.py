@@ -1,0 +1,134 @@
+"""The NMPC's nonlinear program evaluated at an SQP iterate, written for a small per-call cost.
+
+An SQP iteration on these QPs (N = 10: 62 variables, 82 rows) is overhead-bound: every numpy
+call costs about a microsecond whatever its size. So the iterate lives in a fixed buffer
+``w = [X_0 | X_1..X_N | u_0..u_{N-1} | delta]`` with precomputed views (``X_0..X_{N-1}`` and
+``X_1..X_N`` overlap in it), positions and body velocities are viewed as complex numbers
+``x + iy`` (the rotation ``R(theta)`` is ``exp(i theta)``), and the linearisation is written
+straight into the fixed CSC data of ``A`` and into the step QP's bounds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planners.mpc.qp_layout import QPLayout
+
+INF = 1e30  # OSQP_INFTY: the step QP's bounds hold it for "no bound" (no clipping per update)
+
+
+class Iterate:
+    """Views into one iterate buffer (horizon ``n``, ``m`` obstacle slots)."""
+
+    def __init__(self, n: int, m: int) -> None:
+        self.w = w = np.zeros(3 + 6 * n + m)
+        self.z = w[3:]  # the QP's decision vector
+        self.x0 = w[:3]
+        self.xb = w[: 3 * n].reshape(n, 3)  # X_0..X_{N-1}: linearisation points
+        self.xs = w[3 : 3 * n + 3].reshape(n, 3)  # X_1..X_N
+        self.theta = w[2 : 3 * n : 3]  # theta_0..theta_{N-1}
+        self.pos = self.xs[:, :2].view(np.complex128)[:, 0]  # x_k + i y_k, k = 1..N
+        self.uf = w[3 * n + 3 : 6 * n + 3]
+        u = self.uf.reshape(n, 3)
+        self.vel = u[:, :2].view(np.complex128)[:, 0]  # vx + i vy
+        self.omega = u[:, 2]
+        self.delta = w[6 * n + 3 :]
+
+
+class NLPTerms:
+    """Writes the step QP at an iterate: ``min 0.5 dz' H dz + grad' dz`` s.t. ``lo <= A dz <= up``
+    with ``A`` the constraint Jacobian there (the data array ``a_data``, CSC order of
+    :class:`QPLayout`) and ``lo``/``up`` the constraint values moved to the right-hand side.
+    """
+
+    def __init__(self, lay: QPLayout, dt: float, a_data: np.ndarray, umin, umax) -> None:
+        n, m = lay.horizon, lay.max_obstacles
+        self.lay, self.n, self.m, self.dt = lay, n, m, dt
+        self.a_data = a_data
+        self.lo = np.full(lay.n_con, -INF)
+        self.up = np.full(lay.n_con, INF)
+        self.lo_dyn = self.lo[: 3 * n].reshape(n, 3)
+        self.up_dyn = self.up[: 3 * n]
+        self.lo_obs = self.lo[lay.r_obs : lay.r_ub].reshape(n, m)
+        self.lo_ub, self.up_ub = self.lo[lay.r_ub : lay.r_sb], self.up[lay.r_ub : lay.r_sb]
+        self.lo_sb = self.lo[lay.r_sb :]
+        self.umin_t, self.umax_t = np.tile(umin, n), np.tile(umax, n)
+        # B_k entries (0,0) and (1,1) are both c dt; (2,2) is the constant dt.
+        self.pos_bc = lay.pos_b[:, [0, 3]].T.copy()
+        self.pos_bs01, self.pos_bs10 = lay.pos_b[:, 1].copy(), lay.pos_b[:, 2].copy()
+        a_data[lay.pos_b[:, 4]] = -dt
+        self.defect = np.zeros((n, 3))
+        self.used = -1
+        self.set_slots(np.zeros((m, 3)), 0)
+
+    def set_slots(self, slots: np.ndarray, used: int) -> None:
+        """Obstacles of this tick; the rows of unused slots are switched off (when ``used``
+        changed: zero coefficients, bounds (-inf, inf))."""
+        lay = self.lay
+        self.centres = slots[:used, 0] + 1j * slots[:used, 1]
+        self.r2 = slots[:used, 2] ** 2
+        if used == self.used:
+            return
+        self.used = used
+        on = np.zeros((self.n, self.m))
+        on[:, :used] = 1.0
+        self.a_data[lay.pos_ox] = 0.0
+        self.a_data[lay.pos_oy] = 0.0
+        self.a_data[lay.pos_od] = on
+        self.lo_obs[:] = -INF
+        self.pos_ox = lay.pos_ox[:, :used].copy()
+        self.pos_oy = lay.pos_oy[:, :used].copy()
+
+    def linearise(self, it: Iterate) -> float:
+        """Jacobian and step-QP bounds at ``it``; returns the l1 infeasibility there (dynamics
+        defects in m / rad, collision violation in m^2)."""
+        lay, dt, data = self.lay, self.dt, self.a_data
+        rot = np.exp(1j * it.theta)
+        rot *= dt  # R(theta_k) dt
+        self.rot = rot
+        move = rot * it.vel  # R(theta_k) (vx, vy) dt
+        self.move = move
+        # A_k[0, 2] + i A_k[1, 2] = d/dtheta of R(theta) v dt = i * move; the rows hold -A, -B.
+        data[lay.pos_a02] = move.imag[1:]
+        data[lay.pos_a12] = -move.real[1:]
+        data[self.pos_bc] = -rot.real
+        data[self.pos_bs01] = rot.imag
+        data[self.pos_bs10] = -rot.imag
+        # Dynamics rows: A dz = -(X_{k+1} - f_d(X_k, u_k)).
+        d = self.defect
+        np.subtract(it.xs, it.xb, out=d)
+        d[:, 0] -= move.real
+        d[:, 1] -= move.imag
+        d[:, 2] -= it.omega * dt
+        np.negative(d, out=self.lo_dyn)
+        self.up_dyn[:] = self.lo[: 3 * self.n]
+        viol = float(np.abs(d).sum())
+        used = self.used
+        if used:
+            # h = |p - o|^2 + delta - R^2 >= 0: gradient 2 (p - o) on (x, y), 1 on delta.
+            rel = it.pos[:, None] - self.centres
+            h = rel.real * rel.real
+            h += rel.imag * rel.imag
+            h += it.delta[:used] - self.r2
+            rel *= 2.0
+            data[self.pos_ox] = rel.real
+            data[self.pos_oy] = rel.imag
+            lo_obs = self.lo_obs[:, :used]
+            np.negative(h, out=lo_obs)
+            viol += float(np.maximum(lo_obs, 0.0).sum())
+        np.subtract(self.umin_t, it.uf, out=self.lo_ub)
+        np.subtract(self.umax_t, it.uf, out=self.up_ub)
+        np.negative(it.delta, out=self.lo_sb)
+        return viol
+
+    def kkt(self, grad: np.ndarray, y: np.ndarray) -> float:
+        """KKT residual at the last linearisation point (``grad`` = grad J there, ``y`` OSQP's
+        multipliers): max of primal infeasibility, stationarity ``|grad + A'y|_inf`` and the
+        min-map complementarity ``|clip(y, lo, up)|_inf`` (the step is 0 at the point)."""
+        lay, lo, up = self.lay, self.lo, self.up
+        prim = max(float(lo.max()), -float(up.min()), 0.0)
+        aty = np.bincount(lay.a_cols, self.a_data * y[lay.a_indices], minlength=lay.n_var)
+        aty += grad
+        dual = float(np.abs(aty).max())
+        comp = np.minimum(np.maximum(y, lo), up)
+        return max(prim, dual, float(np.abs(comp).max()))
