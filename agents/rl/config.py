@@ -40,6 +40,9 @@ class TrainConfig:
     opponent_tier: str = _f("medium", "skill tier of scripted opponents: easy | medium | hard")
     perception: str | None = _f("default", "perception preset (none|low|default|high) or None")
     time_limit: float | None = _f(None, "s, episode time limit (None: the scenario's, else 30)")
+    collision_penalty: float | None = _f(
+        None, "reward lost per collision (None: the env's TaskConfig default, 1.0)"
+    )
     n_obs_bodies: int = _f(6, "K, nearest perceived bodies in the observation (env default 6)")
     total_timesteps: int = _f(200_000, "env steps to train for (summed over the vector envs)")
     time_budget: float = _f(0.0, "s of wall time after which training stops early (0: none)")
@@ -121,8 +124,23 @@ class TrainConfig:
             isinstance(self.time_limit, (int, float)) and 0 < self.time_limit <= 1e4
         ):
             raise ValueError(f"time_limit must be in (0, 1e4] s or None, got {self.time_limit!r}")
+        if self.collision_penalty is not None and not (
+            isinstance(self.collision_penalty, (int, float)) and 0 <= self.collision_penalty <= 1e3
+        ):
+            raise ValueError(
+                f"collision_penalty must be in [0, 1e3] or None, got {self.collision_penalty!r}"
+            )
         if self.multiagent and self.vec_env != "dummy":
             raise ValueError("vec_env must be 'dummy' with multiagent (one vector env per process)")
+
+    def task_overrides(self) -> dict[str, Any]:
+        """The env ``task`` entries this config sets (time limit, collision penalty)."""
+        out: dict[str, Any] = {}
+        if self.time_limit is not None:
+            out["time_limit"] = float(self.time_limit)
+        if self.collision_penalty is not None:
+            out["collision_penalty"] = float(self.collision_penalty)
+        return out
 
     # -- (de)serialisation ---------------------------------------------------------------------
 

@@ -130,6 +130,7 @@ class ScenarioMixture(gymnasium.Env):
         n_obs_bodies: int = 6,
         render_mode: str | None = None,
         time_limit: float | None = None,
+        task: dict[str, Any] | None = None,
     ) -> None:
         if not scenarios:
             raise ValueError("scenarios must list at least one scenario")
@@ -138,6 +139,10 @@ class ScenarioMixture(gymnasium.Env):
         self.n_obs_bodies = n_obs_bodies
         self.render_mode = render_mode
         self.time_limit = time_limit
+        # Env ``task`` overrides (collision penalty, ...); ``time_limit`` is one of them.
+        self.task = dict(task or {})
+        if time_limit is not None:
+            self.task["time_limit"] = time_limit
         self._perception = perception
         self._tier = tier
         self._envs: dict[int, gymnasium.Env] = {}
@@ -157,7 +162,7 @@ class ScenarioMixture(gymnasium.Env):
                 perception=self._perception,
                 n_obs_bodies=self.n_obs_bodies,
                 render_mode=self.render_mode,
-                **({} if self.time_limit is None else {"task": {"time_limit": self.time_limit}}),
+                **({"task": dict(self.task)} if self.task else {}),
             ).unwrapped
         return self._envs[i]
 
@@ -210,7 +215,7 @@ def make_single_env(cfg: TrainConfig, render_mode: str | None = None) -> Scenari
         tier=cfg.opponent_tier,
         n_obs_bodies=cfg.n_obs_bodies,
         render_mode=render_mode,
-        time_limit=cfg.time_limit,
+        task=cfg.task_overrides(),
     )
 
 

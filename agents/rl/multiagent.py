@@ -242,9 +242,7 @@ def make_shared_vec_env(cfg: TrainConfig, *, eval_env: bool = False) -> SharedPo
             sc = match_scenario(cfg.n_agents, cfg.opponent, tier)
         else:
             sc = retier(team_scenario(cfg.n_agents, cfg.opponent, tier), tier)
-        task: dict[str, Any] = {"kind": "match" if match else "gotoball"}
-        if cfg.time_limit is not None:
-            task["time_limit"] = cfg.time_limit
+        task: dict[str, Any] = {"kind": "match" if match else "gotoball", **cfg.task_overrides()}
         return soccer_env.parallel_env(
             task=task,
             scenario=sc,

@@ -47,6 +47,7 @@ def test_round_trip_through_dict():
         ({"net_arch": ()}, "net_arch must be positive ints"),
         ({"gradient_steps": 0}, "gradient_steps must be >= 1 or -1"),
         ({"time_limit": -1.0}, "time_limit must be in"),
+        ({"collision_penalty": -0.5}, r"collision_penalty must be in \[0, 1e3\]"),
         ({"multiagent": True, "vec_env": "subproc"}, "vec_env must be 'dummy' with multiagent"),
     ],
 )
@@ -93,3 +94,19 @@ def test_reward_only_normalisation_keeps_eval_in_sync():
     assert isinstance(train_env, VecNormalize) and train_env.norm_reward
     assert isinstance(eval_env, VecNormalize) and not eval_env.norm_reward
     assert not eval_env.norm_obs and not eval_env.training
+
+
+def test_task_overrides_reach_every_training_env():
+    """collision_penalty / time_limit set the env's TaskConfig in single- and multi-agent envs."""
+    from agents.rl.envs import make_single_env
+    from agents.rl.multiagent import make_shared_vec_env
+
+    cfg = TrainConfig(collision_penalty=5.0, time_limit=12.0, perception=None)
+    mix = make_single_env(cfg)
+    for i in range(len(mix.base_scenarios)):
+        task = mix._env(i).config.task
+        assert (task.collision_penalty, task.time_limit) == (5.0, 12.0)
+    venv = make_shared_vec_env(cfg.replace(multiagent=True, n_envs=1))
+    task = venv.envs[0].config.task
+    assert (task.collision_penalty, task.time_limit) == (5.0, 12.0)
+    assert TrainConfig().task_overrides() == {}
