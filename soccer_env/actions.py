@@ -15,6 +15,7 @@ import numpy as np
 from soccer_env.config import RobotConfig
 
 ACTION_DIM = 4
+_SHAPE = (ACTION_DIM,)
 
 
 def action_to_command(action: np.ndarray, robot: RobotConfig) -> np.ndarray:
@@ -89,12 +90,23 @@ def stacked_commands(
     n = len(live)
     values = None
     if type(actions) is dict and len(actions) == n and n:
-        try:
-            stacked = np.array([actions[a] for a in live], dtype=float)
-        except (KeyError, TypeError, ValueError):
-            stacked = None
-        if stacked is not None and stacked.shape == (n, ACTION_DIM):
-            values = stacked.tolist()
+        # The common case first: float32/float64 arrays of shape (4,), whose tolist() is what
+        # stacking them as float64 would give, without the stacking.
+        values = []
+        for agent in live:
+            a = actions.get(agent)
+            if type(a) is np.ndarray and a.shape == _SHAPE and a.dtype.char in "fd":
+                values.append(a.tolist())
+            else:
+                values = None
+                break
+        if values is None:
+            try:
+                stacked = np.array([actions[a] for a in live], dtype=float)
+            except (KeyError, TypeError, ValueError):
+                stacked = None
+            if stacked is not None and stacked.shape == (n, ACTION_DIM):
+                values = stacked.tolist()
     if values is None:
         checked = validate_actions(actions, live)
         values = [checked[a] for a in live]

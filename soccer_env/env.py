@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from typing import Any, ClassVar
 
 import numpy as np
@@ -11,6 +10,7 @@ from pettingzoo import ParallelEnv
 
 from soccer_env.actions import ACTION_DIM, stacked_commands
 from soccer_env.behaviours import make_human_behaviour, make_robot_behaviour
+from soccer_env.commands import agent_commands, apply_robot_behaviours, human_commands
 from soccer_env.config import EnvConfig, make_config
 from soccer_env.info import agent_infos, other_bodies, perfect_percepts, robot_info
 from soccer_env.metrics import EpisodeMetrics
@@ -177,6 +177,7 @@ class SoccerParallelEnv(ParallelEnv):
         self._gotoball = cfg.task.kind == "gotoball"
         geometry = cfg.field.geometry
         self._goals = [geometry.opponent_goal(t) for t in self.robot_teams]
+        self._goal_xy = [tuple(g.tolist()) for g in self._goals]
         self._goal_x = self._team_sign * geometry.half_length  # x of the goal each robot attacks
         self._metrics = EpisodeMetrics(cfg.physics.ball_radius, cfg.robot.reach_distance)
         self._robot_info = {
@@ -248,7 +249,7 @@ class SoccerParallelEnv(ParallelEnv):
         self._observe_world()
         self._metrics.reset(state, self.robot_teams)
         # Per-robot step-to-step quantities as lists: the step works on them with scalars.
-        self._prev_gap = self._metrics.update(state, self.world.collisions).tolist()
+        self._prev_gap = self._metrics.update(state, self.world.collisions)
         self._prev_ball_goal = self._ball_to_goal(state).tolist()
         self._prev_collisions = [0] * len(self.robot_names)
         reach = cfg.robot.reach_distance
@@ -284,29 +285,10 @@ class SoccerParallelEnv(ParallelEnv):
         rows = stacked_commands(actions, live, cfg.robot)
         dt = self.control_dt
         n = len(self.robot_names)
-        cmd = [[0.0, 0.0, 0.0, 0.0] for _ in range(n)]
-        for i, row in zip(idx, rows, strict=True):
-            cmd[i] = row
-        for i, beh in self._robot_behaviours.items():
-            # A scripted behaviour must not crash the loop: non-finite commands become zero.
-            c = np.asarray(beh.act(i, state, self._percepts[i], dt), dtype=float).reshape(-1)
-            c = [v if math.isfinite(v) else 0.0 for v in c[:4].tolist()]
-            cmd[i][: len(c)] = c
+        cmd = agent_commands(rows, idx, n)
+        apply_robot_behaviours(cmd, self._robot_behaviours, state, self._percepts, dt)
         if self._human_behaviours:
-            hv = []
-            active = []
-            teleport: list[np.ndarray | None] = []
-            for j, beh in enumerate(self._human_behaviours):
-                hc = beh.act(j, state, dt)
-                v = hc.velocity
-                if type(v) is np.ndarray and v.shape == (2,) and v.dtype.kind == "f":
-                    v = v.tolist()
-                else:
-                    v = np.asarray(v, dtype=float).reshape(2).tolist()
-                hv.append([x if math.isfinite(x) else 0.0 for x in v])
-                active.append(bool(hc.active))
-                teleport.append(hc.teleport)
-            world.command_humans(hv, active, teleport)
+            world.command_humans(*human_commands(self._human_behaviours, state, dt))
         for i in range(n):
             if cmd[i][3] > 0.5:
                 world.kick(i)
@@ -332,7 +314,7 @@ class SoccerParallelEnv(ParallelEnv):
 
         state = self._observe_world()
         bodies, _, active = self._bodies_cache
-        gap_l = self._metrics.update(state, world.collisions, bodies, active).tolist()
+        gap_l = self._metrics.update(state, world.collisions, bodies, active)
         # Progress terms compare the previous step with these; after a restart teleport they are
         # taken at the ball's position before the jump (its real motion counts, the jump not),
         # while the bookkeeping for the next step starts from the new position.
@@ -340,7 +322,7 @@ class SoccerParallelEnv(ParallelEnv):
         if ball_before is not None and self._gotoball:
             reward_gap_l = self._ball_gap_at(state, ball_before)
         self._steps += 1
-        total_coll = np.add.reduce(world.collisions, 1).tolist()
+        total_coll = [sum(row) for row in world.collisions.tolist()]
         new_coll_l = [t - p for t, p in zip(total_coll, self._prev_collisions, strict=True)]
         self._prev_collisions = total_coll
         reach = cfg.robot.reach_distance
@@ -408,15 +390,13 @@ class SoccerParallelEnv(ParallelEnv):
         if not agents:
             return {}
         time_left = max(0.0, 1.0 - self._steps / self.max_steps)
-        entries, percepts, team = self._obs.entries, self._percepts, self._team_sign_l
-        rows = []
+        extend, percepts, team = self._obs.extend, self._percepts, self._team_sign_l
+        goals = None if self._gotoball else self._goal_xy
+        flat: list[float] = []  # every agent's entries in one list: one conversion
         for i in idx:
-            p = percepts[i]
-            target = p.ball if self._gotoball else self._goals[i]
-            if not math.isfinite(target[0]):
-                target = p.pose[:2]  # ball never seen: no target offset
-            rows.append(entries(p, target, team[i], time_left))
-        return dict(zip(agents, clip_unit(np.array(rows, dtype=np.float32)), strict=True))
+            extend(flat, percepts[i], None if goals is None else goals[i], team[i], time_left)
+        obs = np.array(flat, dtype=np.float32).reshape(len(idx), self._obs.size)
+        return dict(zip(agents, clip_unit(obs), strict=True))
 
     def _infos(
         self, agents: list[str], idx: list[int], reward_terms: list[dict[str, float]]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -36,7 +37,12 @@ def clearances(
 
 
 class EpisodeMetrics:
-    """Accumulates the metrics of every robot over one episode."""
+    """Accumulates the metrics of every robot over one episode.
+
+    The per-step update is scalar Python over a handful of robots and bodies (numpy's per-call
+    overhead would dominate); it computes exactly what :func:`clearances` and :func:`ball_gap`
+    do, operation for operation (``sqrt(dx * dx + dy * dy)``, then ``- r``).
+    """
 
     def __init__(self, ball_radius: float, reach_distance: float) -> None:
         self.ball_radius = ball_radius
@@ -45,18 +51,18 @@ class EpisodeMetrics:
     def reset(self, state: WorldState, teams: tuple[str, ...]) -> None:
         n = state.n_robots
         self.teams = teams
-        self.prev_xy = state.robot_pose[:, :2].copy()
-        self._self_inf: np.ndarray | None = None  # (n, n_bodies): inf where a robot is itself
-        self.path_length = np.zeros(n)
-        self.min_clearance = clearances(state)
+        self.prev_xy = state.robot_pose[:, :2].tolist()
+        self.path_length = [0.0] * n
+        self.min_clearance = clearances(state).tolist()
         self.time_to_ball: list[float | None] = [None] * n
         self.goals = {"blue": 0, "red": 0}
         self.collisions = np.zeros((n, len(COLLISION_TYPES)), dtype=np.int64)
-        self._mark_reached(state, ball_gap(state, self.ball_radius))
+        self._radius_src: np.ndarray | None = None
+        self._mark_reached(state, ball_gap(state, self.ball_radius).tolist())
 
-    def _mark_reached(self, state: WorldState, gap: np.ndarray) -> None:
+    def _mark_reached(self, state: WorldState, gap: list[float]) -> None:
         reach, ttb = self.reach_distance, self.time_to_ball
-        for i, g in enumerate(gap.tolist()):
+        for i, g in enumerate(gap):
             if g <= reach and ttb[i] is None:
                 ttb[i] = float(state.time)
 
@@ -66,42 +72,41 @@ class EpisodeMetrics:
         collisions: np.ndarray,
         bodies: np.ndarray | None = None,
         active: np.ndarray | None = None,
-    ) -> np.ndarray:
-        """Fold in one control step; returns each robot's ball gap (m).
-
-        One distance matrix from every robot to every body, the ball and every robot's previous
-        position serves the clearance, the ball gap and the path length (this runs every step).
-        """
+    ) -> list[float]:
+        """Fold in one control step; returns each robot's ball gap (m)."""
         bodies = state.bodies() if bodies is None else bodies
         active = state.body_active() if active is None else active
-        xy = state.robot_pose[:, :2]
-        n, nb = xy.shape[0], bodies.shape[0]
-        pts = np.empty((nb + 1 + n, 2))
-        pts[:nb] = bodies[:, :2]
-        pts[nb] = state.ball_position
-        pts[nb + 1 :] = self.prev_xy
-        diff = xy[:, None, :] - pts[None, :, :]
-        sq = diff * diff
-        # dx^2 + dy^2 as two ufunc calls: the same sums as einsum("ijk,ijk->ij"), without its
-        # subscript parsing (this runs every step).
-        dist = np.sqrt(sq[:, :, 0] + sq[:, :, 1])
-        self.path_length += dist[:, nb + 1 :].diagonal()
+        if self._radius_src is not state.robot_radius:  # shared between snapshots: cached
+            self._radius_src = state.robot_radius
+            self._robot_radius = state.robot_radius.tolist()
+        body_rows = bodies.tolist()
+        live = active.tolist()
+        others = len(body_rows) > 1
+        bx, by = state.ball_position.tolist()
+        ball_r = self.ball_radius
+        sqrt = math.sqrt
+        inf = math.inf
+        path, clear, prev = self.path_length, self.min_clearance, self.prev_xy
+        xy = state.robot_pose[:, :2].tolist()
+        ball = []
+        for i, ((x, y), (px, py), rr) in enumerate(zip(xy, prev, self._robot_radius, strict=True)):
+            dx, dy = x - px, y - py
+            path[i] += sqrt(dx * dx + dy * dy)
+            if others:
+                nearest = inf  # d - r to every other active body
+                for j, (ox, oy, r) in enumerate(body_rows):
+                    if j != i and live[j]:
+                        dx, dy = x - ox, y - oy
+                        g = sqrt(dx * dx + dy * dy) - r
+                        if g < nearest:
+                            nearest = g
+                g = nearest - rr
+                if g < clear[i]:
+                    clear[i] = g
+            dx, dy = x - bx, y - by
+            ball.append(sqrt(dx * dx + dy * dy) - rr - ball_r)
         self.prev_xy = xy
-        self_inf = self._self_inf
-        if self_inf is None or self_inf.shape != (n, nb):
-            self_inf = self._self_inf = np.where(np.eye(n, nb, dtype=bool), np.inf, 0.0)
-        # d - r, and inf where a robot is its own obstacle (inf - r = inf; 0 - r = -r exactly).
-        gap = dist[:, :nb] + (self_inf - bodies[:, 2])
-        if not np.logical_and.reduce(active):
-            gap[:, ~active] = np.inf
-        if nb > 1:
-            np.minimum(
-                self.min_clearance,
-                np.minimum.reduce(gap, 1) - state.robot_radius,
-                out=self.min_clearance,
-            )
         self.collisions = collisions.copy()
-        ball = dist[:, nb] - state.robot_radius - self.ball_radius
         self._mark_reached(state, ball)
         return ball
 

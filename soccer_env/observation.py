@@ -52,6 +52,7 @@ class ObservationBuilder:
         self.pos_scale = (2.0 / f.length, 2.0 / f.width)
         self.inv_range = 2.0 / f.length
         self.vel_scale = (1.0 / r.vx_max, 1.0 / max(r.vy_max, 1e-9), 1.0 / r.omega_max)
+        self._constants = (*self.pos_scale, *self.vel_scale, self.inv_range, self.k)
 
     def build(
         self, percept: Percept, target: np.ndarray, team_sign: float, time_left: float
@@ -65,15 +66,30 @@ class ObservationBuilder:
     ) -> list[float]:
         """The vector's entries as Python floats, not yet clipped (the env stacks every agent's
         into one array and clips it with :func:`clip_unit`)."""
+        out: list[float] = []
+        t = target.tolist() if type(target) is np.ndarray else target
+        self.extend(out, percept, (float(t[0]), float(t[1])), team_sign, time_left)
+        return out
+
+    def extend(
+        self,
+        out: list[float],
+        percept: Percept,
+        target: tuple[float, float] | None,
+        team_sign: float,
+        time_left: float,
+    ) -> None:
+        """Append the entries of one robot to ``out`` (what :meth:`entries` returns).
+
+        ``target``: world (x, y) floats, or None for the last known ball (the robot's own
+        position estimate, i.e. no offset, if the ball was never seen)."""
         # Scalar Python on purpose: a handful of entries per robot, where numpy's per-call
         # overhead would dominate the env step (tests compare against a numpy reference).
         x, y, th = percept.pose.tolist()
         c, s = math.cos(th), math.sin(th)
         vx, vy, w = percept.velocity.tolist()
-        sx, sy = self.pos_scale
-        vsx, vsy, vsw = self.vel_scale
-        inv = self.inv_range
-        out = [x * sx, y * sy, c, s, (c * vx + s * vy) * vsx, (-s * vx + c * vy) * vsy, w * vsw]
+        sx, sy, vsx, vsy, vsw, inv, k = self._constants
+        out += (x * sx, y * sy, c, s, (c * vx + s * vy) * vsx, (-s * vx + c * vy) * vsy, w * vsw)
         bx, by = percept.ball.tolist()
         if math.isfinite(bx) and math.isfinite(by):
             dx, dy = bx - x, by - y
@@ -81,7 +97,6 @@ class ObservationBuilder:
         else:
             out += (0.0, 0.0)
         out += (1.0 if percept.ball_visible else 0.0, min(percept.ball_age / BALL_AGE_SCALE, 1.0))
-        k = self.k
         if k:
             obstacles = percept.obstacles
             n_rows = len(obstacles)
@@ -106,10 +121,10 @@ class ObservationBuilder:
                     )
             if n_rows < k:
                 out += _ZEROS[: BODY_FEATURES * (k - n_rows)]
-        t = target.tolist() if type(target) is np.ndarray else target
-        dx, dy = float(t[0]) - x, float(t[1]) - y
+        if target is None:
+            target = (bx, by) if math.isfinite(bx) else (x, y)
+        dx, dy = target[0] - x, target[1] - y
         out += ((c * dx + s * dy) * inv, (-s * dx + c * dy) * inv, team_sign, time_left)
-        return out
 
 
 def clip_unit(arr: np.ndarray) -> np.ndarray:

@@ -67,6 +67,7 @@ class World:
         self.limits = MotionLimits.from_config(robot)
         self.dt = 1.0 / physics.physics_hz
         self.substeps = physics.substeps
+        self._a_step = (self.limits.a_max * self.dt).tolist()  # velocity change per substep
         self._build()
 
     # -- construction -------------------------------------------------------------------------
@@ -280,7 +281,7 @@ class World:
         ball = self._ball_handle
         decel = self.physics.ball_rolling_decel
         damping = self.physics.ball_damping
-        sx, sy, sw = (self.limits.a_max * dt).tolist()
+        sx, sy, sw = self._a_step
         cos, sin = math.cos, math.sin
         substeps = self.substeps
         # Nothing in the physics feeds back into the rate limiter within a control step (it
@@ -288,14 +289,18 @@ class World:
         # pymunk does (a += w dt; an infinite moment means contacts never change w). So every
         # substep's drive velocities are computed first, robot by robot, with scalars; the
         # substep loop then only applies them, slows the ball and steps the space.
-        plans = []
+        # Per substep, the (control handle, drive velocity, robot handle, omega) of every robot.
+        subs: list[list[tuple[Any, tuple[float, float], Any, float]]] = [
+            [] for _ in range(substeps)
+        ]
         angles = self._angles
-        for k, (v, c) in enumerate(zip(self.v_body, self.command, strict=True)):
+        for k, (v, c, b, ctl) in enumerate(
+            zip(self.v_body, self.command, robots, self._control_handles, strict=True)
+        ):
             vx, vy, w = v
             cx, cy, cw = c
             th = angles[k]
-            plan = []
-            for _ in range(substeps):
+            for sub in subs:
                 d = cx - vx
                 vx += sx if d > sx else (-sx if d < -sx else d)
                 d = cy - vy
@@ -303,18 +308,15 @@ class World:
                 d = cw - w
                 w += sw if d > sw else (-sw if d < -sw else d)
                 co, si = cos(th), sin(th)
-                plan.append(((co * vx - si * vy, si * vx + co * vy), w))
+                sub.append((ctl, (co * vx - si * vy, si * vx + co * vy), b, w))
                 th = th + w * dt
             v[0], v[1], v[2] = vx, vy, w
             angles[k] = th
-            plans.append(plan)
         step = self._space_step
         set_vel, set_w, get_vel = _set_vel, _set_w, _get_vel
-        drives = list(zip(robots, self._control_handles, plans, strict=True))
         contacts = self.contacts
-        for n in range(substeps):
-            for b, ctl, plan in drives:
-                vel, w = plan[n]
+        for sub in subs:
+            for ctl, vel, b, w in sub:
                 set_vel(ctl, vel)
                 set_w(b, w)
             bv = get_vel(ball)
@@ -372,10 +374,11 @@ class World:
         :meth:`WorldState.body_active` would compute, built in one pass (hot path)."""
         nr, nh = self.n_robots, self.n_humans
         flat: list[float] = []
-        wrap = wrap_angle
+        pi, two_pi = math.pi, 2.0 * math.pi
         for h in self._robot_handles:
             p, v = _get_pos(h), _get_vel(h)
-            flat += (p.x, p.y, wrap(_get_angle(h)), v.x, v.y, _get_w(h))
+            th = (_get_angle(h) + pi) % two_pi - pi  # wrap_angle, inlined (hot path)
+            flat += (p.x, p.y, pi if th == -pi else th, v.x, v.y, _get_w(h))
         for h in self._human_handles:
             p, v = _get_pos(h), _get_vel(h)
             flat += (p.x, p.y, 0.0, v.x, v.y, 0.0)
@@ -388,20 +391,20 @@ class World:
         if self._n_inactive:
             rows[nr:][~active, 3:5] = 0.0
         ball = arr[6 * (nr + nh) :]
-        state = WorldState(
-            time=self.time,
-            robot_names=self.robot_names,
-            robot_team=self.robot_teams,
-            robot_pose=rows[:nr, :3],
-            robot_velocity=rows[:nr, 3:],
-            robot_radius=self._robot_radius,
-            human_position=rows[nr:, :2],
-            human_velocity=rows[nr:, 3:5],
-            human_radius=self._human_radius,
-            human_active=active,
-            ball_position=ball[:2],
-            ball_velocity=ball[2:],
-            field=self.geometry,
+        state = WorldState(  # positional (hot path): the fields in declaration order
+            self.time,
+            self.robot_names,
+            self.robot_teams,
+            rows[:nr, :3],  # robot_pose
+            rows[:nr, 3:],  # robot_velocity
+            self._robot_radius,
+            rows[nr:, :2],  # human_position
+            rows[nr:, 3:5],  # human_velocity
+            self._human_radius,
+            active,  # human_active
+            ball[:2],  # ball_position
+            ball[2:],  # ball_velocity
+            self.geometry,
         )
         bodies = np.empty((nr + nh, 3))
         bodies[:, :2] = rows[:, :2]

@@ -30,14 +30,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
+        "--clock",
+        choices=["wall", "cpu"],
+        default="wall",
+        help="time steps by wall clock, or by this thread's CPU time (steadier when loaded)",
+    )
+    parser.add_argument(
         "--breakdown",
         action="store_true",
         help="also print where a soccer_env step goes (us per step per stage, CPU time)",
     )
 
 
-def _stepper(env: Any, seed: int, pool_size: int = 256) -> Callable[[int], float]:
-    """A function running ``n`` parallel-API steps of ``env`` and returning the seconds taken."""
+_CLOCKS = {"wall": time.perf_counter, "cpu": time.thread_time}
+
+
+def _stepper(
+    env: Any, seed: int, pool_size: int = 256, clock: Callable[[], float] = time.perf_counter
+) -> Callable[[int], float]:
+    """A function running ``n`` parallel-API steps of ``env`` and returning the seconds taken
+    (by ``clock``)."""
     env.reset(seed=seed)
     agents = list(env.possible_agents)
     pool = []
@@ -47,7 +59,7 @@ def _stepper(env: Any, seed: int, pool_size: int = 256) -> Callable[[int], float
         pool.append({a: env.action_space(a).sample() for a in agents})
 
     def run(n: int) -> float:
-        t0 = time.perf_counter()
+        t0 = clock()
         for k in range(n):
             live = env.agents
             if not live:
@@ -55,7 +67,7 @@ def _stepper(env: Any, seed: int, pool_size: int = 256) -> Callable[[int], float
                 live = env.agents
             acts = pool[k % pool_size]
             env.step({a: acts[a] for a in live})
-        return time.perf_counter() - t0
+        return clock() - t0
 
     return run
 
@@ -80,8 +92,9 @@ def make_mpe() -> Any:
 def run(args: argparse.Namespace) -> dict[str, float]:
     envs = {f"soccer_env[{p}]": make_soccer(args, p) for p in args.perception}
     mpe = make_mpe()
-    runners = {name: _stepper(env, args.seed) for name, env in envs.items()}
-    runners["mpe2"] = _stepper(mpe, args.seed)
+    clock = _CLOCKS[args.clock]
+    runners = {name: _stepper(env, args.seed, clock=clock) for name, env in envs.items()}
+    runners["mpe2"] = _stepper(mpe, args.seed, clock=clock)
     for r in runners.values():
         r(min(200, args.steps))  # warm-up
     rates: dict[str, list[float]] = {k: [] for k in runners}
@@ -93,7 +106,7 @@ def run(args: argparse.Namespace) -> dict[str, float]:
     sc = first.scenario
     print(
         f"env suite: parallel API, random actions, no rendering; {args.steps} steps x "
-        f"{args.rounds} interleaved rounds, median steps/s"
+        f"{args.rounds} interleaved rounds, median steps/s ({args.clock} clock)"
     )
     print(
         f"  soccer_env {args.task} '{sc.name}': {len(sc.robots)} robots "

@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -68,6 +69,19 @@ class Detections:
     ball: np.ndarray  # (n_r, 2) last ball estimate (NaN if never seen)
     ball_visible: np.ndarray  # (n_r,) bool
     ball_age: np.ndarray  # (n_r,) s
+
+
+class StepGrid(NamedTuple):
+    """One step on the (n_r, n_b + 1) observer x target grid (ball last); see
+    :class:`Detections` for the meaning (``seen`` = ``fresh`` plus the ball column)."""
+
+    seen: np.ndarray
+    report: np.ndarray  # False in the ball column
+    position: np.ndarray
+    radius: np.ndarray  # reported (inflated) radius
+    velocity: np.ndarray
+    age: np.ndarray
+    ghosts: list[np.ndarray]
 
 
 def run_flicker(on: np.ndarray, stay: np.ndarray, turn: np.ndarray) -> np.ndarray:
@@ -104,6 +118,12 @@ class DetectionModel:
         self._vel_noisy = config.velocity_noise_obstacle > 0.0
         self._flicker = config.p_flicker_off > 0.0 or config.p_flicker_on < 1.0
         self._memory = config.memory + 1e-9  # s; the epsilon absorbs accumulated time rounding
+        # 0-d arrays: numpy combines them with arrays faster than Python floats (same values).
+        self._max_range = np.array(config.max_range)
+        self._cos_fov = np.array(self._cos_half_fov)
+        self._inflation = np.array(config.memory_inflation)
+        self._inflating = config.memory_inflation > 0.0
+        self._zero = np.array(0.0)
         # Estimates equal the truth (no pose error of any kind, no detection noise): positions
         # are reported bit-for-bit, not re-derived through the (identity) frame change.
         self._exact = not (
@@ -149,11 +169,21 @@ class DetectionModel:
         self._seen_at = np.full((n_robots, n_bodies + 1), -np.inf)
         self._last = np.zeros((n_robots, n_bodies + 1), dtype=complex)
         self._last[:, n_bodies] = np.nan + 1j * np.nan
-        self.last_radius = np.zeros((n_robots, n_bodies))
+        # Radius at the last detection; the ball column is never read (kept for one grid).
+        self._last_r = np.zeros((n_robots, n_bodies + 1))
         # Observer i never sees itself (body row i); the last column is the ball.
         self._not_self = ~np.eye(n_robots, n_bodies + 1, dtype=bool)
         self._ghost_range = min(c.max_range, _GHOST_MAX_RANGE)
+        # Memory horizon per column: the ball column (-inf) is never reported as an obstacle.
+        self._memory_cols = np.full(n_bodies + 1, self._memory)
+        self._memory_cols[n_bodies] = -np.inf
+        self._occlusion = c.occlusion and n_bodies > 0
         self._k = BLOCK  # next row of the current block; BLOCK = exhausted
+
+    @property
+    def last_radius(self) -> np.ndarray:
+        """(n_r, n_b) radius of each body at its last detection."""
+        return self._last_r[:, : self.n_b]
 
     def _draw_block(self) -> None:
         """The randomness of the next BLOCK steps, in a fixed order (deterministic per seed)."""
@@ -176,16 +206,20 @@ class DetectionModel:
             z = rng.standard_normal((B, n_r, 2 * n_b + 1, 2)).view(complex)[..., 0]
             self._za = c.detection_noise * z[:, :, : n_b + 1]
             self._zb = c.detection_noise_per_m * z[:, :, : n_b + 1]
-            self._zv = c.velocity_noise_obstacle * z[:, :, n_b + 1 :]
+            # Velocity noise on the whole target grid (zero in the ball column, never read).
+            self._zv = np.zeros((B, n_r, n_b + 1), dtype=complex)
+            self._zv[:, :, :n_b] = c.velocity_noise_obstacle * z[:, :, n_b + 1 :]
         if self._lam_ghost > 0.0:
             # Poisson counts by inverting the CDF with one uniform per observer and step (exact
             # up to the tabulated tail); placements (bearing, range) pre-drawn for every ghost.
             counts = np.searchsorted(self._ghost_cdf, rng.random((B, n_r)), side="right")
             per_step = counts.sum(axis=1)
             self._ghost_counts = counts
+            self._ghost_counts_l = counts.tolist()
             self._ghost_steps = per_step.tolist()
             self._ghost_start = np.concatenate(([0], np.cumsum(per_step))).tolist()
             self._ghost_u = rng.random((int(per_step.sum()), 2))
+            self._ghost_u_l = self._ghost_u.tolist()
         else:
             self._ghost_steps = [0] * B
         self._k = 0
@@ -196,47 +230,51 @@ class DetectionModel:
         targets: np.ndarray,
         heading_conj: np.ndarray,
         est_pose: np.ndarray,
+        est_heading: np.ndarray,
         radius: np.ndarray,
         shadow_r2: np.ndarray,
         active: np.ndarray | None,
         body_velocity: np.ndarray,
-    ) -> Detections:
-        """Detections of one step.
+    ) -> StepGrid:
+        """Detections of one step, as (n_r, n_b + 1) arrays over observers x targets (the ball
+        is the last column); :meth:`detections` packs them as :class:`Detections`.
 
         :param targets: (n_b + 1,) complex true positions: robots (the observers), humans, ball.
         :param heading_conj: (n_r, 1) complex ``exp(-1j * theta)`` of the observers' true
             headings (world -> true camera frame).
-        :param est_pose: (n_r, 3) the observers' pose estimates.
-        :param radius: (n_b,) body radii; ``shadow_r2``: their squares, :data:`NO_SHADOW` where
-            a body is inactive (it then casts no shadow).
+        :param est_pose: (n_r, 3) the observers' pose estimates; ``est_heading``: (n_r, 1)
+            complex ``exp(1j * theta_hat)`` of their headings.
+        :param radius: (n_b + 1,) body radii (the ball's entry is never read).
+        :param shadow_r2: (n_r, n_b + 1) squared radius of each target as an occluder, per
+            observer row: :data:`NO_SHADOW` where it casts no shadow (an inactive body, the
+            ball).
         :param active: (n_b,) bool, or None when every body is active.
-        :param body_velocity: (n_b,) complex true world-frame velocities.
+        :param body_velocity: (n_b + 1,) complex true world-frame velocities (the ball's entry
+            is never read).
         """
-        c = self.config
         if self._k >= BLOCK:
             self._draw_block()
         k = self._k
         self._k = k + 1
-        n_r, n_b = self.n_r, self.n_b
+        n_b = self.n_b
         # Every target relative to every observer, in the observer's true camera frame.
-        cam = (targets - targets[:n_r, None]) * heading_conj  # (n_r, n_b + 1)
+        cam = (targets - targets[: self.n_r, None]) * heading_conj  # (n_r, n_b + 1)
         dist = np.abs(cam)
-        seen = self._gate[k] & (dist <= c.max_range)  # gate: not self, flicker on, not missed
+        seen = self._gate[k] & (dist <= self._max_range)  # gate: not self, flicker on, not missed
         if active is not None:
             seen[:, :n_b] &= active
         if not self._full_view:
             # |bearing| <= fov/2  <=>  cos(bearing) >= cos(fov/2): no angles, no wrapping.
-            seen &= cam.real >= dist * self._cos_half_fov
-        if c.occlusion and n_b > 0:
-            # Target j is in the shadow of nearer body k when the angle between them is below
-            # asin(r_k / d_k), i.e. rel_j . rel_k > d_j * sqrt(d_k^2 - r_k^2) (observer inside
-            # k: a half-plane shadow, the sqrt clamps to 0). An inactive k has a huge edge
-            # (r^2 = NO_SHADOW), the observer itself (rel_k = 0) a zero dot product: no shadow.
-            d_b = dist[:, :n_b]
-            edge = np.sqrt(np.maximum(d_b * d_b - shadow_r2, 0.0))
-            dot = (cam[:, :, None] * cam[:, None, :n_b].conj()).real
+            seen &= cam.real >= dist * self._cos_fov
+        if self._occlusion:
+            # Target j is in the shadow of nearer occluder k when the angle between them is
+            # below asin(r_k / d_k), i.e. rel_j . rel_k > d_j * sqrt(d_k^2 - r_k^2) (observer
+            # inside k: a half-plane shadow, the sqrt clamps to 0). A k without a shadow has a
+            # huge edge (r^2 = NO_SHADOW), the observer itself (rel_k = 0) a zero dot product.
+            edge = np.sqrt(np.maximum(dist * dist - shadow_r2, self._zero))
+            dot = (cam[:, :, None] * cam.conj()[:, None, :]).real
             dj = dist[:, :, None]
-            shadow = (dot > dj * edge[:, None, :]) & (d_b[:, None, :] < dj)
+            shadow = (dot > dj * edge[:, None, :]) & (dist[:, None, :] < dj)
             seen = seen > np.logical_or.reduce(shadow, axis=2)  # seen and not shadowed
 
         if self._exact:
@@ -247,7 +285,7 @@ class DetectionModel:
             # The measurement (camera frame, noisy) placed by the estimated pose:
             # p_hat = x_hat + R(theta_hat) (R(theta)^T (p - x) + noise). The noise is isotropic,
             # so drawing it in the camera frame is the same as in the world frame.
-            h_est = np.exp(1j * est_pose[:, 2])[:, None]
+            h_est = est_heading
             meas = cam + (self._za[k] + self._zb[k] * dist) if self._pos_noisy else cam
             pos = est_pose[:, :2].view(complex) + h_est * meas
             vel = body_velocity * heading_conj
@@ -257,45 +295,60 @@ class DetectionModel:
 
         # Track memory, bodies and the ball (last column) together; the updated last position
         # is also this step's reported position.
-        fresh = seen[:, :n_b]
         self._seen_at = seen_at = np.where(seen, time, self._seen_at)
         self._last = last = np.where(seen, pos, self._last)
-        self.last_radius = last_radius = np.where(fresh, radius, self.last_radius)
+        self._last_r = last_r = np.where(seen, radius, self._last_r)
         age = time - seen_at  # 0 where seen now, inf where never seen
-        report = age[:, :n_b] <= self._memory  # fresh or remembered (memory + 1e-9 > 0)
-        if c.memory_inflation:
-            last_radius = last_radius + c.memory_inflation * age[:, :n_b]
+        report = age <= self._memory_cols  # fresh or remembered (memory + 1e-9 > 0); not ball
+        if self._inflating:
+            last_r = last_r + self._inflation * age
         if self._chain is not None:
             self.flicker_on = self._chain[k]
+        ghosts = self._ghosts(k, est_pose) if self._ghost_steps[k] else []
+        velocity = np.where(seen, vel, 0.0)
+        self._out = out = StepGrid(seen, report, last, last_r, velocity, age, ghosts)
+        return out
+
+    def detections(self) -> Detections:
+        """The last :meth:`step` as :class:`Detections` (views of its grid)."""
+        g, n_b = self._out, self.n_b
         return Detections(
-            report=report,
-            fresh=fresh,
-            position=last[:, :n_b],
-            radius=last_radius,
-            velocity=np.where(fresh, vel, 0.0),
-            ghosts=self._ghosts(k, est_pose) if self._ghost_steps[k] else [],
-            ball=np.ascontiguousarray(last[:, n_b]).view(float).reshape(n_r, 2),
-            ball_visible=seen[:, n_b],
-            ball_age=age[:, n_b],  # 0 when seen now, inf if never
+            report=g.report[:, :n_b],
+            fresh=g.seen[:, :n_b],
+            position=g.position[:, :n_b],
+            radius=g.radius[:, :n_b],
+            velocity=g.velocity[:, :n_b],
+            ghosts=g.ghosts,
+            ball=np.ascontiguousarray(g.position[:, n_b]).view(float).reshape(-1, 2),
+            ball_visible=g.seen[:, n_b],
+            ball_age=g.age[:, n_b],  # 0 when seen now, inf if never
         )
 
     def _ghosts(self, k: int, est_pose: np.ndarray) -> list[np.ndarray]:
-        """Per observer the (g, 3) ghost rows of step ``k`` (called only when there are any)."""
-        n_r = self.n_r
-        counts = self._ghost_counts[k]
-        a = self._ghost_start[k]
-        total = self._ghost_steps[k]
-        u = self._ghost_u[a : a + total]
-        owner = np.repeat(np.arange(n_r), counts)
-        bearing = (2.0 * u[:, 0] - 1.0) * self._half_fov
-        rng_ = _GHOST_MIN_RANGE + u[:, 1] * max(0.0, self._ghost_range - _GHOST_MIN_RANGE)
-        # Placed in the true FOV, then expressed in the estimated world frame like any detection.
-        ang = est_pose[owner, 2] + bearing  # = true heading + heading error + bearing
-        rows = np.column_stack(
-            [
-                est_pose[owner, 0] + rng_ * np.cos(ang),
-                est_pose[owner, 1] + rng_ * np.sin(ang),
-                np.full(total, self.config.ghost_radius),
-            ]
-        )
-        return np.split(rows, np.cumsum(counts)[:-1])
+        """Per observer the (g, 3) ghost rows of step ``k`` (called only when there are any).
+
+        Scalar Python (a step has a ghost or two): ``math.cos``/``math.sin`` return what
+        ``np.cos``/``np.sin`` do, the rest is the same arithmetic in the same order."""
+        counts = self._ghost_counts_l[k]
+        j = self._ghost_start[k]
+        u = self._ghost_u_l
+        half_fov, span = self._half_fov, max(0.0, self._ghost_range - _GHOST_MIN_RANGE)
+        radius = self.config.ghost_radius
+        cos, sin = math.cos, math.sin
+        out = []
+        for i, count in enumerate(counts):
+            if not count:
+                out.append(np.empty((0, 3)))
+                continue
+            x, y, th = est_pose[i].tolist()
+            rows = []
+            for u_bearing, u_range in u[j : j + count]:
+                bearing = (2.0 * u_bearing - 1.0) * half_fov
+                rng_ = _GHOST_MIN_RANGE + u_range * span
+                # Placed in the true FOV, then expressed in the estimated world frame like any
+                # detection: angle = true heading + heading error + bearing.
+                ang = th + bearing
+                rows.append((x + rng_ * cos(ang), y + rng_ * sin(ang), radius))
+            j += count
+            out.append(np.array(rows))
+        return out

@@ -37,13 +37,21 @@ class NoisyPerception:
         self._pose = PoseEstimator(self.config, self.dt)
         self._det = DetectionModel(self.config, self.dt)
         self._rng: np.random.Generator | None = None
-        self.last: Detections | None = None
+        self._last: Detections | None = None
+        self._stepped = False  # perceive has run (then self._last None means: not built yet)
         self._fresh_rows: list[np.ndarray] | None = []
+
+    @property
+    def last(self) -> Detections | None:
+        """The last step's raw :class:`Detections` (None before any); built on first access."""
+        if self._last is None and self._stepped:
+            self._last = self._det.detections()
+        return self._last
 
     @property
     def last_pose_error(self) -> np.ndarray | None:
         """The undelayed (n_r, 3) pose error added at the last step (None before any)."""
-        return self._pose.last_error() if self.last is not None else None
+        return self._pose.last_error() if self._stepped else None
 
     @property
     def last_fresh(self) -> list[np.ndarray]:
@@ -75,11 +83,11 @@ class NoisyPerception:
         self._shape = (n_r, n_h)
         # Per-step buffers (internal only: nothing handed out points into them).
         self._targets = np.empty(n_b + 1, dtype=complex)  # robots, humans, ball
-        self._bvel = np.empty(n_b, dtype=complex)
+        self._bvel = np.zeros(n_b + 1, dtype=complex)  # the ball's entry stays 0 (never read)
         self._make_views()
         self._radius_src: tuple[np.ndarray, np.ndarray] | None = None
-        self._cols = np.tile(np.arange(n_b), (n_r, 1))
-        self._empty_ghosts = np.zeros((0, 3))
+        # Column (body row) of every cell of the flattened (n_r, n_b + 1) detection grid.
+        self._cols = np.tile(np.arange(n_b + 1), n_r)
 
     def _make_views(self) -> None:
         # Float (x, y) views of the complex buffers, written by perceive.
@@ -98,13 +106,17 @@ class NoisyPerception:
             self._make_views()
 
     def _radii(self, state: WorldState) -> tuple[np.ndarray, np.ndarray]:
-        """Body radii and their squares, cached while the state's radius arrays are the same
-        objects (the world shares its read-only ones between snapshots)."""
+        """Body radii with a trailing 0 for the ball column, and the (n_r, n_b + 1) squared
+        radii of the targets as occluders (the ball: :data:`NO_SHADOW`), cached while the
+        state's radius arrays are the same objects (the world shares its read-only ones
+        between snapshots)."""
         src = self._radius_src
         if src is None or src[0] is not state.robot_radius or src[1] is not state.human_radius:
             self._radius_src = (state.robot_radius, state.human_radius)
-            self._radius = np.concatenate([state.robot_radius, state.human_radius]).astype(float)
-            self._r2 = self._radius * self._radius
+            radius = np.concatenate([state.robot_radius, state.human_radius]).astype(float)
+            r2 = np.append(radius * radius, NO_SHADOW)
+            self._r2 = np.tile(r2, (self._shape[0], 1))
+            self._radius = np.append(radius, 0.0)
         return self._radius, self._r2
 
     def perceive(self, state: WorldState) -> list[Percept]:
@@ -117,8 +129,7 @@ class NoisyPerception:
             n_r, n_h = self._shape
         n_b = n_r + n_h
         pose = state.robot_pose
-        heading = np.exp(1j * pose[:, 2])
-        est, vel = self._pose.step(state.time, pose, state.robot_velocity, heading)
+        est, vel, heading, rot_est = self._pose.step(state.time, pose, state.robot_velocity)
         txy, bxy = self._targets_xy, self._bvel_xy
         txy[:n_r] = pose[:, :2]
         bxy[:n_r] = state.robot_velocity[:, :2]
@@ -126,33 +137,45 @@ class NoisyPerception:
         active = None
         if n_h:
             txy[n_r:n_b] = state.human_position
-            bxy[n_r:] = state.human_velocity
+            bxy[n_r:n_b] = state.human_velocity
             h_active = state.human_active
             if not np.logical_and.reduce(h_active):  # .all() without its Python wrapper
                 active = np.concatenate([np.ones(n_r, dtype=bool), h_active.astype(bool)])
-                r2 = np.where(active, r2, NO_SHADOW)
+                r2 = np.where(np.append(active, True), r2, NO_SHADOW)
         txy[n_b] = state.ball_position
-        det = self._det.step(
-            state.time, self._targets, heading.conj()[:, None], est, radius, r2, active, self._bvel
+        grid = self._det.step(
+            state.time,
+            self._targets,
+            heading.conj()[:, None],
+            est,
+            rot_est[:, None],
+            radius,
+            r2,
+            active,
+            self._bvel,
         )
-        self.last = det
-        # Gather every robot's reported rows at once, then hand out contiguous slices (views):
-        # per-robot fancy indexing would cost more than the whole detection model.
-        mask = det.report
-        obst = np.empty((n_r, n_b, 3))
-        obst[:, :, :2] = det.position.view(float).reshape(n_r, n_b, 2)
-        obst[:, :, 2] = det.radius
-        rows = obst[mask]
-        vrows = det.velocity.view(float).reshape(n_r, n_b, 2)[mask]
-        ids_all = self._cols[mask]
-        visible = det.ball_visible.tolist()
-        ages = det.ball_age.tolist()
-        balls = det.ball
-        ghosts = det.ghosts
+        self._last = None  # Detections are built on demand (a diagnostic)
+        self._stepped = True
+        # Gather every robot's reported cells of the detection grid at once (flat indices,
+        # row-major: robot by robot), then hand out contiguous slices: per-robot fancy indexing
+        # would cost more than the whole detection model.
+        report = grid.report
+        cells = report.reshape(-1).nonzero()[0]
+        m = cells.shape[0]
+        rows = np.empty((m, 3))
+        position = grid.position
+        rows[:, :2] = position.reshape(-1).take(cells).view(float).reshape(m, 2)
+        rows[:, 2] = grid.radius.reshape(-1).take(cells)
+        vrows = grid.velocity.reshape(-1).take(cells).view(float).reshape(m, 2)
+        ids_all = self._cols.take(cells)
+        balls = position[:, n_b].copy().view(float).reshape(n_r, 2)  # NaN if never seen
+        visible = grid.seen[:, n_b].tolist()
+        ages = grid.age[:, n_b].tolist()
+        ghosts = grid.ghosts
         out: list[Percept] = []
         cuts = [0]
         a = 0
-        for i, count in enumerate(np.add.reduce(mask, axis=1).tolist()):  # rows per robot
+        for i, count in enumerate(np.add.reduce(report, axis=1).tolist()):  # rows per robot
             b = a + count
             cuts.append(b)
             obstacles, ovel, ids = rows[a:b], vrows[a:b], ids_all[a:b]
@@ -161,18 +184,7 @@ class NoisyPerception:
                 obstacles = np.concatenate([obstacles, ghosts[i]])
                 ovel = np.concatenate([ovel, np.zeros((g, 2))])
                 ids = np.concatenate([ids, np.full(g, -1)])
-            out.append(
-                Percept(
-                    pose=est[i],
-                    velocity=vel[i],
-                    ball=balls[i],
-                    ball_visible=visible[i],
-                    ball_age=ages[i],
-                    obstacles=obstacles,
-                    obstacle_velocity=ovel,
-                    obstacle_ids=ids,
-                )
-            )
+            out.append(Percept(est[i], vel[i], balls[i], visible[i], ages[i], obstacles, ovel, ids))
         self._cuts = cuts
         self._fresh_rows = None
         return out

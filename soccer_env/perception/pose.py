@@ -28,10 +28,11 @@ from collections import deque
 
 import numpy as np
 
-from soccer_env.geometry import wrap_angle
 from soccer_env.perception.config import PerceptionConfig
 
 BLOCK = 128  # control steps of pose noise generated at once
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi
 
 
 class PoseEstimator:
@@ -80,7 +81,7 @@ class PoseEstimator:
         self._k = BLOCK  # next row of the current block; BLOCK = exhausted
         # The last latency_steps estimates, oldest first.
         lat = self.config.latency_steps
-        self._hist: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=max(lat, 1))
+        self._hist: deque[tuple[np.ndarray, np.ndarray, np.ndarray]] = deque(maxlen=max(lat, 1))
         self._last: tuple[int, np.ndarray | None, np.ndarray | None] = (0, None, None)
         self._err = np.zeros((BLOCK, n_robots, 3))
 
@@ -114,43 +115,52 @@ class PoseEstimator:
         self._k = 0
 
     def step(
-        self, time: float, pose: np.ndarray, velocity: np.ndarray, heading: np.ndarray | None = None
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Advance one control step; returns (estimated pose, estimated velocity).
+        self, time: float, pose: np.ndarray, velocity: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Advance one control step; returns the estimated pose and velocity, ``exp(1j * theta)``
+        of the true headings and ``exp(1j * theta_hat)`` of the returned estimate's headings.
 
-        ``heading`` may pass ``exp(1j * pose[:, 2])`` if the caller has it. The returned arrays
-        are new every step (never written afterwards). :meth:`last_error` gives the undelayed
-        error added at this step (diagnostics and tests)."""
+        The returned arrays are new every step (never written afterwards). :meth:`last_error`
+        gives the undelayed error added at this step (diagnostics and tests)."""
         if self._k >= BLOCK:
             self._draw_block()
         k = self._k
         self._k = k + 1
         est = pose + self._err[k]
+        theta = est[:, 2].tolist()
         if self._sway:
-            if heading is None:
-                heading = np.exp(1j * pose[:, 2])
             g = cmath.exp(1j * (self._omega_gait * time))
-            # Lateral offset along the robot's left axis i * e^{i theta}; heading offset.
+            sway_th = (self._sway_th * g).real  # heading offset
+            theta = [t + d for t, d in zip(theta, sway_th.tolist(), strict=True)]
+        # wrap_angle on a few Python floats: the same operations, without numpy's call overhead.
+        wrapped = []
+        for t in theta:
+            w = (t + _PI) % _TWO_PI - _PI
+            wrapped.append(_PI if w == -_PI else w)
+        # The true and the new estimated headings as unit complex numbers, in one call.
+        rot = np.exp(1j * np.array(pose[:, 2].tolist() + wrapped))
+        n = self.n
+        heading, rot_est = rot[:n], rot[n:]
+        if self._sway:
+            # Lateral offset along the robot's left axis i * e^{i theta}.
             sway_xy = heading * (1j * (self._sway_lat * g).imag)
-            sway_th = (self._sway_th * g).real
-            est[:, :2] += sway_xy.view(float).reshape(-1, 2)
-            est[:, 2] += sway_th
+            est[:, :2].view(complex)[:, 0] += sway_xy  # x += Re, y += Im
             self._last = (k, sway_xy, sway_th)
         else:
             self._last = (k, None, None)
-        est[:, 2] = wrap_angle(est[:, 2])
+        est[:, 2] = wrapped
         vel = velocity + self._vnoise[k] if self._vel_noisy else velocity.astype(float)
         lat = self.config.latency_steps
         if lat == 0:
-            return est, vel
+            return est, vel, heading, rot_est
         hist = self._hist
         if not hist:
             # Before the first k steps exist, the robot believes its first estimate (copies:
             # every array is handed out once, so returned estimates never share memory).
-            hist.extend([(est.copy(), vel.copy()) for _ in range(lat)])
-        oldest = hist.popleft()  # exactly k steps old
-        hist.append((est, vel))
-        return oldest
+            hist.extend([(est.copy(), vel.copy(), rot_est.copy()) for _ in range(lat)])
+        old_est, old_vel, old_rot = hist.popleft()  # exactly k steps old
+        hist.append((est, vel, rot_est))
+        return old_est, old_vel, heading, old_rot
 
     def last_error(self) -> np.ndarray:
         """The undelayed (n, 3) error (sway + bias + white) added at the last step."""
