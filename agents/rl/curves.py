@@ -4,6 +4,8 @@ Reads the ``evaluations.npz`` (SB3's EvalCallback: timesteps, per-episode return
 ``eval_metrics.npz`` (:class:`agents.rl.callbacks.MetricsEvalCallback`) that
 :func:`agents.rl.train.train` copies into each model folder, and draws one PNG per metric with a
 line per model. Call :func:`plot_learning_curves` from the evaluation report.
+:func:`trend` is the convergence test the trained models are reported with: the least-squares
+slope of each curve over a trailing window of evaluations, with its 95 % interval.
 """
 
 from __future__ import annotations
@@ -39,6 +41,51 @@ def load_curves(model_dir: str | Path) -> dict[str, np.ndarray]:
             if len(m["timesteps"]) == len(out["timesteps"]):
                 for key in ("success_rate", "collisions", "time_to_ball"):
                     out[key] = np.asarray(m[key], dtype=float)
+    return out
+
+
+def trend(
+    curves: dict[str, np.ndarray], window: float, metrics: tuple[str, ...] = ("return",)
+) -> dict[str, dict[str, float]]:
+    """Linear trend of each metric over the evaluations of the last ``window`` timesteps.
+
+    A curve has plateaued on that window when the 95 % interval of its slope contains 0 (no
+    trend distinguishable from the evaluation noise); the slope is per million timesteps.
+
+    :param curves: as returned by :func:`load_curves`.
+    :param window: timesteps before the last evaluation that the fit covers (> 0).
+    :returns: metric -> ``slope_per_m``, ``ci95`` (half-width), ``p_value``, ``mean``, ``n``,
+        ``plateau`` (1.0 or 0.0).
+    """
+    from scipy import stats
+
+    if not window > 0:
+        raise ValueError(f"window must be > 0 timesteps, got {window!r}")
+    t = np.asarray(curves["timesteps"], dtype=float)
+    if t.size == 0:
+        raise ValueError("curves has no evaluations")
+    sel = t >= t[-1] - window
+    out: dict[str, dict[str, float]] = {}
+    for key in metrics:
+        if key not in curves:
+            raise ValueError(f"metric {key!r} is not in the curves; have {sorted(curves)}")
+        y = np.asarray(curves[key], dtype=float)[sel]
+        x = t[sel] / 1e6
+        ok = np.isfinite(y)
+        if ok.sum() < 3:
+            raise ValueError(
+                f"window {window:g} holds {int(ok.sum())} evaluations of {key!r}; need 3"
+            )
+        fit = stats.linregress(x[ok], y[ok])
+        half = float(stats.t.ppf(0.975, ok.sum() - 2) * fit.stderr)
+        out[key] = {
+            "slope_per_m": float(fit.slope),
+            "ci95": half,
+            "p_value": float(fit.pvalue),
+            "mean": float(y[ok].mean()),
+            "n": float(ok.sum()),
+            "plateau": float(abs(fit.slope) <= half),
+        }
     return out
 
 
