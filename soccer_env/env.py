@@ -395,7 +395,7 @@ class SoccerParallelEnv(ParallelEnv):
         flat: list[float] = []  # every agent's entries in one list: one conversion
         for i in idx:
             extend(flat, percepts[i], None if goals is None else goals[i], team[i], time_left)
-        obs = np.array(flat, dtype=np.float32).reshape(len(idx), self._obs.size)
+        obs = np.fromiter(flat, np.float32, len(flat)).reshape(len(idx), self._obs.size)
         return dict(zip(agents, clip_unit(obs), strict=True))
 
     def _infos(
@@ -423,7 +423,7 @@ class SoccerParallelEnv(ParallelEnv):
         state, bodies, bvel, active = self.world.snapshot()
         self._state = state
         self._bodies_cache = (bodies, bvel, active)
-        if np.logical_and.reduce(active):
+        if self.world.all_bodies_active:
             others, gather = self._others, self._others_mat
         else:
             others = [other_bodies(i, active, self._others) for i in range(state.n_robots)]

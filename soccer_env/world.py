@@ -167,6 +167,12 @@ class World:
         """Contact-begins so far, ``(n_robots, 3)``: columns robot, human, wall."""
         return self.contacts.counts
 
+    @property
+    def all_bodies_active(self) -> bool:
+        """Whether every body is active (no human off the pitch): the snapshot's ``active``
+        is then all True."""
+        return not self._n_inactive
+
     # -- episode control ----------------------------------------------------------------------
 
     def reset(

@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -124,6 +124,7 @@ class DetectionModel:
         self._inflation = np.array(config.memory_inflation)
         self._inflating = config.memory_inflation > 0.0
         self._zero = np.array(0.0)
+        self._czero = np.array(0j)
         # Estimates equal the truth (no pose error of any kind, no detection noise): positions
         # are reported bit-for-bit, not re-derived through the (identity) frame change.
         self._exact = not (
@@ -179,6 +180,33 @@ class DetectionModel:
         self._memory_cols[n_bodies] = -np.inf
         self._occlusion = c.occlusion and n_bodies > 0
         self._k = BLOCK  # next row of the current block; BLOCK = exhausted
+        # Per-step work buffers (never handed out) and their broadcast views, made once.
+        self._cam = np.empty((n_robots, n_bodies + 1), dtype=complex)
+        self._camc = np.empty((n_robots, n_bodies + 1), dtype=complex)
+        self._dist = np.empty((n_robots, n_bodies + 1))
+        self._edge = np.empty((n_robots, n_bodies + 1))
+        self._make_views()
+
+    def _make_views(self) -> None:
+        self._cam_j = self._cam[:, :, None]  # target j of every (observer, j, occluder k)
+        self._camc_k = self._camc[:, None, :]  # occluder k, conjugated
+        self._dist_j = self._dist[:, :, None]
+        self._dist_k = self._dist[:, None, :]
+        self._edge_k = self._edge[:, None, :]
+        self._targets_src: np.ndarray | None = None  # the targets array _observers views
+
+    _VIEWS = ("_cam_j", "_camc_k", "_dist_j", "_dist_k", "_edge_k", "_observers", "_targets_src")
+
+    def __getstate__(self) -> dict[str, Any]:
+        d = self.__dict__.copy()
+        for name in self._VIEWS:  # views do not survive pickling: rebuilt on load
+            d.pop(name, None)
+        return d
+
+    def __setstate__(self, d: dict[str, Any]) -> None:
+        self.__dict__.update(d)
+        if "_cam" in d:
+            self._make_views()
 
     @property
     def last_radius(self) -> np.ndarray:
@@ -257,9 +285,13 @@ class DetectionModel:
         k = self._k
         self._k = k + 1
         n_b = self.n_b
-        # Every target relative to every observer, in the observer's true camera frame.
-        cam = (targets - targets[: self.n_r, None]) * heading_conj  # (n_r, n_b + 1)
-        dist = np.abs(cam)
+        # Every target relative to every observer, in the observer's true camera frame (into
+        # fixed buffers whose broadcast views are made once).
+        if targets is not self._targets_src:
+            self._targets_src = targets
+            self._observers = targets[: self.n_r, None]
+        cam = np.multiply(targets - self._observers, heading_conj, out=self._cam)
+        dist = np.abs(cam, out=self._dist)
         seen = self._gate[k] & (dist <= self._max_range)  # gate: not self, flicker on, not missed
         if active is not None:
             seen[:, :n_b] &= active
@@ -271,10 +303,11 @@ class DetectionModel:
             # below asin(r_k / d_k), i.e. rel_j . rel_k > d_j * sqrt(d_k^2 - r_k^2) (observer
             # inside k: a half-plane shadow, the sqrt clamps to 0). A k without a shadow has a
             # huge edge (r^2 = NO_SHADOW), the observer itself (rel_k = 0) a zero dot product.
-            edge = np.sqrt(np.maximum(dist * dist - shadow_r2, self._zero))
-            dot = (cam[:, :, None] * cam.conj()[:, None, :]).real
-            dj = dist[:, :, None]
-            shadow = (dot > dj * edge[:, None, :]) & (dist[:, None, :] < dj)
+            np.sqrt(np.maximum(dist * dist - shadow_r2, self._zero), out=self._edge)
+            np.conjugate(cam, out=self._camc)
+            dot = (self._cam_j * self._camc_k).real
+            dj = self._dist_j
+            shadow = (dot > dj * self._edge_k) & (self._dist_k < dj)
             seen = seen > np.logical_or.reduce(shadow, axis=2)  # seen and not shadowed
 
         if self._exact:
@@ -295,17 +328,21 @@ class DetectionModel:
 
         # Track memory, bodies and the ball (last column) together; the updated last position
         # is also this step's reported position.
-        self._seen_at = seen_at = np.where(seen, time, self._seen_at)
+        seen_at = self._seen_at  # internal only: updated in place
+        np.copyto(seen_at, time, where=seen)
         self._last = last = np.where(seen, pos, self._last)
-        self._last_r = last_r = np.where(seen, radius, self._last_r)
         age = time - seen_at  # 0 where seen now, inf where never seen
         report = age <= self._memory_cols  # fresh or remembered (memory + 1e-9 > 0); not ball
         if self._inflating:
-            last_r = last_r + self._inflation * age
+            # The reported radius is a new array: the last radii are updated in place.
+            np.copyto(self._last_r, radius, where=seen)
+            last_r = self._last_r + self._inflation * age
+        else:  # reported as they are: a new array
+            self._last_r = last_r = np.where(seen, radius, self._last_r)
         if self._chain is not None:
             self.flicker_on = self._chain[k]
         ghosts = self._ghosts(k, est_pose) if self._ghost_steps[k] else []
-        velocity = np.where(seen, vel, 0.0)
+        velocity = np.where(seen, vel, self._czero)
         self._out = out = StepGrid(seen, report, last, last_r, velocity, age, ghosts)
         return out
 

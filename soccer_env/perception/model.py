@@ -88,6 +88,7 @@ class NoisyPerception:
         self._radius_src: tuple[np.ndarray, np.ndarray] | None = None
         # Column (body row) of every cell of the flattened (n_r, n_b + 1) detection grid.
         self._cols = np.tile(np.arange(n_b + 1), n_r)
+        self._ball_cells = np.arange(n_r) * (n_b + 1) + n_b  # flat cells of the ball column
 
     def _make_views(self) -> None:
         # Float (x, y) views of the complex buffers, written by perceive.
@@ -164,13 +165,15 @@ class NoisyPerception:
         m = cells.shape[0]
         rows = np.empty((m, 3))
         position = grid.position
-        rows[:, :2] = position.reshape(-1).take(cells).view(float).reshape(m, 2)
-        rows[:, 2] = grid.radius.reshape(-1).take(cells)
-        vrows = grid.velocity.reshape(-1).take(cells).view(float).reshape(m, 2)
+        # (take without an axis indexes the flattened, C-contiguous grid arrays)
+        rows[:, :2] = position.take(cells).view(float).reshape(m, 2)
+        rows[:, 2] = grid.radius.take(cells)
+        vrows = grid.velocity.take(cells).view(float).reshape(m, 2)
         ids_all = self._cols.take(cells)
-        balls = position[:, n_b].copy().view(float).reshape(n_r, 2)  # NaN if never seen
-        visible = grid.seen[:, n_b].tolist()
-        ages = grid.age[:, n_b].tolist()
+        ball_cells = self._ball_cells
+        balls = position.take(ball_cells).view(float).reshape(n_r, 2)  # NaN if never seen
+        visible = grid.seen.take(ball_cells).tolist()
+        ages = grid.age.take(ball_cells).tolist()
         ghosts = grid.ghosts
         out: list[Percept] = []
         cuts = [0]

@@ -75,6 +75,8 @@ class PoseEstimator:
         e_phase = np.exp(1j * self.phase)
         self._sway_lat = self.config.sway_lateral * e_phase
         self._sway_th = self.config.sway_heading * e_phase
+        # Both amplitudes in one array: one product with the gait phasor per step.
+        self._sway_amp = np.concatenate([self._sway_th, self._sway_lat])
         self.bias = np.zeros((n_robots, 3))
         self._jumps_before = 0  # relocalisation events in earlier blocks
         self._jump_cum = np.zeros(BLOCK, dtype=np.int64)  # cumulative events in this block
@@ -128,9 +130,11 @@ class PoseEstimator:
         self._k = k + 1
         est = pose + self._err[k]
         theta = est[:, 2].tolist()
+        n = self.n
         if self._sway:
             g = cmath.exp(1j * (self._omega_gait * time))
-            sway_th = (self._sway_th * g).real  # heading offset
+            sway = self._sway_amp * g
+            sway_th = sway[:n].real  # heading offset
             theta = [t + d for t, d in zip(theta, sway_th.tolist(), strict=True)]
         # wrap_angle on a few Python floats: the same operations, without numpy's call overhead.
         wrapped = []
@@ -139,11 +143,10 @@ class PoseEstimator:
             wrapped.append(_PI if w == -_PI else w)
         # The true and the new estimated headings as unit complex numbers, in one call.
         rot = np.exp(1j * np.array(pose[:, 2].tolist() + wrapped))
-        n = self.n
         heading, rot_est = rot[:n], rot[n:]
         if self._sway:
             # Lateral offset along the robot's left axis i * e^{i theta}.
-            sway_xy = heading * (1j * (self._sway_lat * g).imag)
+            sway_xy = heading * (1j * sway[n:].imag)
             est[:, :2].view(complex)[:, 0] += sway_xy  # x += Re, y += Im
             self._last = (k, sway_xy, sway_th)
         else:

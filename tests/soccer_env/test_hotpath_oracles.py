@@ -73,3 +73,32 @@ def test_ghosts_equal_numpy_reference() -> None:
             assert [g.shape[0] for g in got] == counts.tolist()
             seen += total
     assert seen > 50
+
+
+def test_noisy_perception_pickles_mid_episode_with_its_work_buffers() -> None:
+    # The detection model keeps per-step work buffers and broadcast views of them; a pickled
+    # copy must rebuild the views on its own buffers (not share or freeze the original's).
+    import pickle
+
+    env = soccer_env.parallel_env(scenario="crowded_ball", perception="default")
+    env.reset(seed=3)
+    rng = np.random.default_rng(3)
+    for _ in range(30):
+        env.step({a: rng.uniform(-1, 1, 4).astype(np.float32) for a in env.agents})
+    clone = pickle.loads(pickle.dumps(env))
+    det, det_c = env._perception._det, clone._perception._det
+    for buf, view in (("_cam", "_cam_j"), ("_camc", "_camc_k"), ("_dist", "_dist_j")):
+        assert np.shares_memory(getattr(det_c, view), getattr(det_c, buf))
+        assert not np.shares_memory(getattr(det_c, buf), getattr(det, buf))
+    for _ in range(60):
+        acts = {a: rng.uniform(-1, 1, 4).astype(np.float32) for a in env.agents}
+        if not acts:
+            break
+        o1, *_ = env.step(acts)
+        o2, *_ = clone.step(acts)
+        for a in o1:
+            np.testing.assert_array_equal(o1[a], o2[a])
+        for p, q in zip(env.percepts, clone.percepts, strict=True):
+            np.testing.assert_array_equal(p.obstacles, q.obstacles)
+            np.testing.assert_array_equal(p.obstacle_ids, q.obstacle_ids)
+            np.testing.assert_array_equal(p.pose, q.pose)
