@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any, ClassVar
 
 import numpy as np
@@ -76,8 +77,9 @@ class SoccerParallelEnv(ParallelEnv):
     ``"estimate"`` (pose (3,), velocity (3,) world frame, ball (2,), ball_visible, ball_age,
     obstacles (k, 3) rows (x, y, r), obstacle_velocity (k, 2)), ``"truth"`` (pose, velocity,
     ball, ball_velocity, obstacles (k, 3) of all other active bodies), ``"robot"`` (radius, team,
-    limits), ``"target"`` (2,), ``"time"`` (s), ``"rewards"`` (per-term), and at the agent's last
-    step ``"episode_metrics"`` (see :mod:`soccer_env.info` and :mod:`soccer_env.metrics`).
+    limits, camera: the perception's full ``fov`` [rad] and ``max_range`` [m]), ``"target"``
+    (2,), ``"time"`` (s), ``"rewards"`` (per-term), and at the agent's last step
+    ``"episode_metrics"`` (see :mod:`soccer_env.info` and :mod:`soccer_env.metrics`).
 
     ## Rewards
 
@@ -180,8 +182,11 @@ class SoccerParallelEnv(ParallelEnv):
         self._goal_xy = [tuple(g.tolist()) for g in self._goals]
         self._goal_x = self._team_sign * geometry.half_length  # x of the goal each robot attacks
         self._metrics = EpisodeMetrics(cfg.physics.ball_radius, cfg.robot.reach_distance)
+        cam = getattr(self._perception, "config", None)
+        camera = (cam.fov, cam.max_range) if cam is not None else (2.0 * math.pi, math.inf)
         self._robot_info = {
-            a: robot_info(cfg.robot, self.robot_teams[self._index[a]]) for a in self.possible_agents
+            a: robot_info(cfg.robot, self.robot_teams[self._index[a]], camera)
+            for a in self.possible_agents
         }
         self.overlay = Overlay()
         self._renderer: Any = None

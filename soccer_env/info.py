@@ -1,8 +1,9 @@
 """The per-agent ``info`` dict (estimate vs truth, clearly separated) and the ground-truth percepts.
 
 Layout (also in ``SoccerParallelEnv``'s docstring): ``estimate`` (from the robot's Percept),
-``truth`` (ground truth, for metrics and privileged learning), ``robot`` (radius, team, limits),
-``target``, ``time``, ``rewards`` (per term), and ``episode_metrics`` at the agent's last step.
+``truth`` (ground truth, for metrics and privileged learning), ``robot`` (radius, team, camera,
+limits), ``target``, ``time``, ``rewards`` (per term), and ``episode_metrics`` at the agent's last
+step.
 """
 
 from __future__ import annotations
@@ -16,11 +17,18 @@ from soccer_env.config import RobotConfig
 from soccer_env.state import Percept, WorldState
 
 
-def robot_info(cfg: RobotConfig, team: str) -> dict[str, Any]:
-    """The static ``info["robot"]`` entry a planner needs."""
+def robot_info(
+    cfg: RobotConfig, team: str, camera: tuple[float, float] = (2.0 * math.pi, math.inf)
+) -> dict[str, Any]:
+    """The static ``info["robot"]`` entry a planner needs.
+
+    :param camera: the perception's (full field of view [rad], detection range [m]); ground truth
+        sees everything: (2 pi, inf).
+    """
     return {
         "radius": cfg.radius,
         "team": team,
+        "camera": {"fov": float(camera[0]), "max_range": float(camera[1])},
         "limits": {
             "vx_min": cfg.vx_min,
             "vx_max": cfg.vx_max,
@@ -121,6 +129,7 @@ def agent_infos(
         static = statics[agent]
         robot = static.copy()
         robot["limits"] = static["limits"].copy()
+        robot["camera"] = static["camera"].copy()
         if gather is not None:
             truth_obst, truth_ovel = t_obst[i], t_ovel[i]
         else:

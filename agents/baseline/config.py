@@ -39,7 +39,10 @@ class BaselineConfig:
     :ivar search_omega: turn rate on the spot at a search point [rad/s], > 0.
     :ivar memory: how long bodies that left the camera's view stay obstacles [s], >= 0 (0: off);
         see :class:`agents.baseline.obstacles.ObstacleMemory`.
-    :ivar camera_fov: the camera's full field of view, for the memory [rad], in (0, 2 pi].
+    :ivar camera_fov: the camera's full field of view, for the memory [rad], in (0, 2 pi];
+        ``None``: the env's, from ``info["robot"]["camera"]`` (90 degrees if the info has none).
+        The memory forgets a body whose place is in view within ``min(obstacle_range, camera
+        max_range)`` but undetected.
     :ivar kick: request a kick when at the ball.
     :ivar mpc: the tracker's settings; ``None``: defaults with ``max_obstacles`` 4 (LMPC) or 8
         (NMPC) nearest keep-out circles as the MPC's collision constraints.
@@ -56,7 +59,7 @@ class BaselineConfig:
     search_points: tuple[tuple[float, float], ...] = SEARCH_POINTS  # m
     search_omega: float = 1.5  # rad/s
     memory: float = 3.0  # s
-    camera_fov: float = math.radians(90.0)  # rad, the perception's default
+    camera_fov: float | None = None  # rad; None: info["robot"]["camera"]["fov"]
     kick: bool = False
     davg: DAVGConfig = field(default_factory=lambda: DAVGConfig(n_sides=10, turn_weight=0.5))
     trajectory: TrajectoryConfig = field(
@@ -79,7 +82,6 @@ class BaselineConfig:
             ("plan_inflation", False),
             ("search_omega", True),
             ("memory", False),
-            ("camera_fov", True),
             ("obstacle_range", True),
             ("goal_tolerance", True),
             ("deviation_tolerance", True),
@@ -90,6 +92,11 @@ class BaselineConfig:
             if not ok or (v <= 0 if lo_open else v < 0):
                 bound = "> 0" if lo_open else ">= 0"
                 raise ValueError(f"{name} must be a finite number {bound}, got {v!r}")
+        fov = self.camera_fov
+        if fov is not None and not (
+            isinstance(fov, (int, float)) and not isinstance(fov, bool) and 0 < fov <= 2 * math.pi
+        ):
+            raise ValueError(f"camera_fov must be None or in (0, 2 pi] rad, got {fov!r}")
         sp = self.search_points
         ok = len(sp) > 0 and all(
             len(p) == 2 and all(isinstance(v, (int, float)) and math.isfinite(v) for v in p)

@@ -50,6 +50,9 @@ from planners.trajectory import sample_path
 # direction; the timed reference would turn in place toward it on every replan and the robot
 # could chase that turn forever. Dropping the vertex cuts the corner by at most this much [m].
 MIN_FIRST_SEGMENT = 0.15
+# (full field of view [rad], range [m]) assumed when info["robot"] has no "camera": the
+# perception's default camera.
+DEFAULT_CAMERA = (float(np.deg2rad(90.0)), 7.0)
 
 STAGES = ("obstacles", "davg", "trajectory", "mpc", "total")
 
@@ -116,8 +119,21 @@ class DAVGMPCController(Controller):
         self.stats = ControllerStats()
         self._mapper = ActionMapper(None)
         self._obstacles = ObstacleConverter(0.3, cfg.margin, cfg.obstacle_range)
-        self._memory = ObstacleMemory(cfg.memory, cfg.camera_fov)
+        self._memory = self._make_memory(None)
         self._clear_episode()
+
+    def _make_memory(self, robot: Any) -> ObstacleMemory:
+        """The obstacle memory for the env's camera (``info["robot"]["camera"]``), 90 degrees
+        and 7 m when the info has none; ``config.camera_fov`` overrides the field of view."""
+        cfg = self.config
+        camera = robot.get("camera") if isinstance(robot, dict) else None
+        fov, max_range = DEFAULT_CAMERA
+        if isinstance(camera, dict):
+            fov = float(camera.get("fov", fov))
+            max_range = float(camera.get("max_range", max_range))
+        if cfg.camera_fov is not None:
+            fov = cfg.camera_fov
+        return ObstacleMemory(cfg.memory, fov, min(cfg.obstacle_range, max_range))
 
     # ------------------------------------------------------------------------------ episode
     def _clear_episode(self) -> None:
@@ -140,6 +156,7 @@ class DAVGMPCController(Controller):
         self._mapper = ActionMapper(robot)
         r = self._mapper.robot
         self._obstacles = ObstacleConverter(r.radius, cfg.margin, cfg.obstacle_range)
+        self._memory = self._make_memory(robot)
         bounds = (self._mapper.u_min, self._mapper.u_max)
         if self.mpc is None or bounds != self._mpc_bounds:
             mpc_cfg = dataclasses.replace(cfg.mpc_config, u_min=bounds[0], u_max=bounds[1])

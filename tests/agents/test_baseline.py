@@ -84,6 +84,36 @@ def test_memory_keeps_bodies_that_left_the_view_until_seen_absent_or_expired():
     assert ObstacleMemory(horizon=0.0)(body, turned, 0.0).shape == (1, 3)
 
 
+def _remembered_after_turning(robot: dict, **overrides) -> int:
+    """Keep-out circles on the second tick: a body seen ahead, then 32 degrees off the heading
+    after a turn and undetected (32 degrees: inside a 90 degree cone less its 0.1 rad edge,
+    outside a 70 degree one)."""
+    ctrl = DAVGMPCController(**overrides)
+    first = make_info(0.0, 0.0, 0.0, [[3.0, 0.0, 0.3]], goal=(3.0, 3.0))
+    first["robot"] = robot
+    ctrl.reset(0, first)
+    ctrl.act(np.zeros(1), first)
+    turned = make_info(0.0, 0.0, np.deg2rad(32.0), [], goal=(3.0, 3.0), t=0.05)
+    turned["robot"] = robot
+    ctrl.act(np.zeros(1), turned)
+    return len(ctrl.keep_out)
+
+
+def test_memory_uses_the_camera_published_in_info_robot():
+    narrow = {**ROBOT, "camera": {"fov": np.deg2rad(70.0), "max_range": 5.0}}
+    wide = {**ROBOT, "camera": {"fov": np.deg2rad(90.0), "max_range": 7.0}}
+    # 32 degrees off the heading: outside a 70 degree cone (remembered), inside a 90 degree cone
+    # where it is not detected (forgotten).
+    assert _remembered_after_turning(narrow) == 1
+    assert _remembered_after_turning(wide) == 0
+    assert _remembered_after_turning(ROBOT) == 0  # no camera in the info: the 90 degree default
+    short = {**ROBOT, "camera": {"fov": np.deg2rad(90.0), "max_range": 2.5}}
+    assert _remembered_after_turning(short) == 1  # 3 m away: beyond the camera's range
+    assert _remembered_after_turning(wide, camera_fov=np.deg2rad(70.0)) == 1  # config overrides
+    with pytest.raises(ValueError, match="camera_fov"):
+        BaselineConfig(camera_fov=7.0)
+
+
 def test_config_validation_names_the_field():
     with pytest.raises(ValueError, match="replan"):
         BaselineConfig(replan="sometimes")

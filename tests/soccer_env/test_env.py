@@ -150,6 +150,24 @@ def test_info_layout():
     assert not np.any(np.all(np.isclose(truth["obstacles"][:, :2], own), axis=1))
 
 
+@pytest.mark.parametrize("preset", [None, "high"])
+def test_info_robot_publishes_the_perception_camera(preset):
+    from soccer_env.perception import PerceptionConfig
+
+    env = soccer_env.parallel_env(perception=preset)
+    _, infos = env.reset(seed=0)
+    cam = infos[env.agents[0]]["robot"]["camera"]
+    if preset is None:  # ground truth sees everything
+        assert cam == {"fov": 2 * math.pi, "max_range": math.inf}
+    else:
+        cfg = PerceptionConfig.preset(preset)
+        assert cam == {"fov": cfg.fov, "max_range": cfg.max_range}
+        assert cam["fov"] < PerceptionConfig().fov  # the high preset narrows the view
+    cam["fov"] = 0.0  # a copy: the next info is unaffected
+    _, _, _, _, infos = env.step({a: np.zeros(4, np.float32) for a in env.agents})
+    assert infos[env.agents[0]]["robot"]["camera"]["fov"] > 0
+
+
 def test_fast_ground_truth_path_equals_perfect_perception():
     env = soccer_env.parallel_env(task="match")
     env.reset(seed=2)
