@@ -75,11 +75,12 @@ class SoccerParallelEnv(ParallelEnv):
 
     ``info[agent]`` holds the structured data a planner needs, clearly separated:
     ``"estimate"`` (pose (3,), velocity (3,) world frame, ball (2,), ball_visible, ball_age,
-    obstacles (k, 3) rows (x, y, r), obstacle_velocity (k, 2)), ``"truth"`` (pose, velocity,
-    ball, ball_velocity, obstacles (k, 3) of all other active bodies), ``"robot"`` (radius, team,
-    limits, camera: the perception's full ``fov`` [rad] and ``max_range`` [m]), ``"target"``
-    (2,), ``"time"`` (s), ``"rewards"`` (per-term), and at the agent's last step
-    ``"episode_metrics"`` (see :mod:`soccer_env.info` and :mod:`soccer_env.metrics`).
+    obstacles (k, 3) rows (x, y, r), obstacle_velocity (k, 2), obstacle_age (k,) s since each
+    was last detected, 0 = seen now), ``"truth"`` (pose, velocity, ball, ball_velocity,
+    obstacles (k, 3) of all other active bodies), ``"robot"`` (radius, team, limits, camera: the
+    perception's full ``fov`` [rad] and ``max_range`` [m]), ``"target"`` (2,), ``"time"`` (s),
+    ``"rewards"`` (per-term), and at the agent's last step ``"episode_metrics"`` (see
+    :mod:`soccer_env.info` and :mod:`soccer_env.metrics`).
 
     ## Rewards
 

@@ -82,6 +82,7 @@ def perfect_percepts(
             obstacles=obst[i],
             obstacle_velocity=ovel[i],
             obstacle_ids=ids_all[i],
+            obstacle_age=np.zeros(len(ids_all[i])),
         )
         for i in range(len(others))
     ]
@@ -144,6 +145,7 @@ def agent_infos(
                 "ball_age": float(p.ball_age),
                 "obstacles": p.obstacles,
                 "obstacle_velocity": p.obstacle_velocity,
+                "obstacle_age": p.obstacle_age,
             },
             "truth": {
                 "pose": pose[i],

@@ -100,3 +100,6 @@ class Percept:
     obstacles: np.ndarray  # (k, 3) perceived bodies (x, y, r), self excluded
     obstacle_velocity: np.ndarray  # (k, 2) estimated world-frame velocities (0 when unknown)
     obstacle_ids: np.ndarray  # (k,) int, row of WorldState.bodies(); -1 for a ghost
+    # (k,) s since the body was last detected: 0 if detected at this step (ghosts too), > 0 for a
+    # track-memory echo (its last detected position, radius inflated with this age)
+    obstacle_age: np.ndarray

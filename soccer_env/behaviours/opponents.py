@@ -77,7 +77,10 @@ class _TargetTracker(ScriptedRobot):
 
     A light tracker: sightings are low-passed (position and velocity, factor 0.5); a sighting
     identical to the previous one is the percept's track memory echoing an old detection and is
-    ignored; a lost target is dead-reckoned with its last velocity for up to 2 s."""
+    ignored (the test is "same as last time", not ``obstacle_age > 0``: until the reaction-delay
+    buffer fills, the behaviour decides on its first percept several times, and a fresh row seen
+    again is no news either); a lost target is dead-reckoned with its last velocity for up to
+    2 s."""
 
     def __init__(self, target: str = "blue_0", **skill: float | str | None) -> None:
         if not isinstance(target, str):

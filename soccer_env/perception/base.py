@@ -44,6 +44,7 @@ class PerfectPerception:
                     obstacles=bodies[ids].copy(),
                     obstacle_velocity=vel[ids].copy(),
                     obstacle_ids=ids,
+                    obstacle_age=np.zeros(ids.shape[0]),
                 )
             )
         return out

@@ -170,6 +170,7 @@ class NoisyPerception:
         rows[:, 2] = grid.radius.take(cells)
         vrows = grid.velocity.take(cells).view(float).reshape(m, 2)
         ids_all = self._cols.take(cells)
+        age_all = grid.age.take(cells)
         ball_cells = self._ball_cells
         balls = position.take(ball_cells).view(float).reshape(n_r, 2)  # NaN if never seen
         visible = grid.seen.take(ball_cells).tolist()
@@ -181,13 +182,16 @@ class NoisyPerception:
         for i, count in enumerate(np.add.reduce(report, axis=1).tolist()):  # rows per robot
             b = a + count
             cuts.append(b)
-            obstacles, ovel, ids = rows[a:b], vrows[a:b], ids_all[a:b]
+            obstacles, ovel, ids, oage = rows[a:b], vrows[a:b], ids_all[a:b], age_all[a:b]
             a = b
             if ghosts and (g := ghosts[i].shape[0]):
                 obstacles = np.concatenate([obstacles, ghosts[i]])
                 ovel = np.concatenate([ovel, np.zeros((g, 2))])
                 ids = np.concatenate([ids, np.full(g, -1)])
-            out.append(Percept(est[i], vel[i], balls[i], visible[i], ages[i], obstacles, ovel, ids))
+                oage = np.concatenate([oage, np.zeros(g)])
+            out.append(
+                Percept(est[i], vel[i], balls[i], visible[i], ages[i], obstacles, ovel, ids, oage)
+            )
         self._cuts = cuts
         self._fresh_rows = None
         return out

@@ -139,6 +139,7 @@ def test_info_layout():
     assert est["pose"].shape == (3,) and est["velocity"].shape == (3,)
     assert est["ball"].shape == (2,) and isinstance(est["ball_visible"], bool)
     assert est["obstacles"].shape == (5, 3) and est["obstacle_velocity"].shape == (5, 2)
+    np.testing.assert_array_equal(est["obstacle_age"], np.zeros(5))  # ground truth: all fresh
     assert truth["obstacles"].shape == (5, 3) and truth["ball_velocity"].shape == (2,)
     assert info["robot"]["team"] == "red" and info["robot"]["radius"] == 0.3
     assert info["robot"]["limits"]["vx_min"] == -0.6
@@ -177,7 +178,15 @@ def test_fast_ground_truth_path_equals_perfect_perception():
     reference = PerfectPerception()
     reference.reset(env.world_state, np.random.default_rng(0))
     for fast, ref in zip(env.percepts, reference.perceive(env.world_state), strict=True):
-        for field in ("pose", "velocity", "ball", "obstacles", "obstacle_velocity", "obstacle_ids"):
+        for field in (
+            "pose",
+            "velocity",
+            "ball",
+            "obstacles",
+            "obstacle_velocity",
+            "obstacle_ids",
+            "obstacle_age",
+        ):
             np.testing.assert_array_equal(getattr(fast, field), getattr(ref, field))
         assert fast.ball_visible == ref.ball_visible and fast.ball_age == ref.ball_age
 

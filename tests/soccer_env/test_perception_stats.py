@@ -66,6 +66,8 @@ def test_zero_noise_equals_ground_truth() -> None:
             np.testing.assert_array_equal(a.obstacle_ids, b.obstacle_ids)
             np.testing.assert_array_equal(a.obstacles, b.obstacles)
             np.testing.assert_array_equal(a.obstacle_velocity, b.obstacle_velocity)
+            np.testing.assert_array_equal(a.obstacle_age, np.zeros(len(a.obstacle_ids)))
+            np.testing.assert_array_equal(b.obstacle_age, a.obstacle_age)
 
 
 def lateral_and_heading_error(state: WorldState, percepts: list[Percept]) -> np.ndarray:
@@ -221,17 +223,43 @@ def test_track_memory_reports_then_forgets_with_growing_radius() -> None:
     model.reset(state, np.random.default_rng(0))
     model.perceive(state)
     state = world.step(None, [HumanCommand(velocity=np.zeros(2), active=False)])
-    radii = []
+    radii, ages = [], []
     for _ in range(20):
         p = model.perceive(state)[0]
         if 1 in p.obstacle_ids:
             radii.append(p.obstacles[list(p.obstacle_ids).index(1), 2])
+            ages.append(p.obstacle_age[list(p.obstacle_ids).index(1)])
             np.testing.assert_allclose(p.obstacles[0, :2], [2.0, 0.0])
             np.testing.assert_allclose(p.obstacle_velocity[0], 0.0)
         assert not model.last_fresh[0].any()
         state = world.step(None, [HumanCommand(velocity=np.zeros(2), active=False)])
     assert len(radii) == round(0.5 / DT)  # ages dt .. memory
     np.testing.assert_allclose(radii, 0.25 + 0.4 * DT * np.arange(1, len(radii) + 1))
+    np.testing.assert_allclose(ages, DT * np.arange(1, len(radii) + 1))
+
+
+def test_obstacle_age_is_zero_when_fresh_and_the_time_since_the_echoed_detection() -> None:
+    # Full default noise: flicker, misses, ghosts and a 0.5 s track memory. A row of age 0 is a
+    # fresh detection; any other row echoes, unchanged in position, the observer's last fresh
+    # detection of that body, made exactly `age` seconds earlier, within the memory.
+    memory = PerceptionConfig().memory
+    last: dict[tuple[int, int], tuple[float, np.ndarray]] = {}
+    echoes = 0
+    for state, percepts, fresh in rollout(PerceptionConfig(), seed=3, steps=400):
+        for i, (p, f) in enumerate(zip(percepts, fresh, strict=True)):
+            assert p.obstacle_age.shape == p.obstacle_ids.shape
+            np.testing.assert_array_equal(p.obstacle_age == 0.0, f)
+            for body, age, row in zip(p.obstacle_ids, p.obstacle_age, p.obstacles, strict=True):
+                if age == 0.0:
+                    if body >= 0:
+                        last[(i, int(body))] = (state.time, row[:2].copy())
+                    continue
+                echoes += 1
+                seen_at, where = last[(i, int(body))]
+                assert 0.0 < age <= memory + 1e-9
+                assert age == pytest.approx(state.time - seen_at, abs=1e-9)
+                np.testing.assert_array_equal(row[:2], where)
+    assert echoes > 100  # the memory was exercised
 
 
 def test_ball_memory_and_age() -> None:
