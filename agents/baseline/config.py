@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from numbers import Real
 
 from agents.baseline.search import SEARCH_POINTS
 from planners.davg import DAVGConfig
@@ -94,7 +95,7 @@ class BaselineConfig:
                 raise ValueError(f"{name} must be a finite number {bound}, got {v!r}")
         fov = self.camera_fov
         if fov is not None and not (
-            isinstance(fov, (int, float)) and not isinstance(fov, bool) and 0 < fov <= 2 * math.pi
+            isinstance(fov, Real) and not isinstance(fov, bool) and 0 < fov <= 2 * math.pi
         ):
             raise ValueError(f"camera_fov must be None or in (0, 2 pi] rad, got {fov!r}")
         sp = self.search_points

@@ -2,7 +2,7 @@
 timed reference -> cf-MPC (linear or nonlinear) -> env action.
 
 Only ``info["estimate"]`` (the robot's noisy pose and detections), ``info["target"]`` (the
-estimated ball) and ``info["robot"]`` (radius and limits) are read; never ``info["truth"]``.
+estimated ball) and ``info["robot"]`` (radius, limits and camera) are read; never ``info["truth"]``.
 
 Replanning: ``every_tick`` by default, as in the paper (DAVG runs inside its 400 Hz loop): it is
 stateless (a flickering detection changes one plan, not a cached one), reacts to a sudden obstacle
@@ -148,7 +148,8 @@ class DAVGMPCController(Controller):
         self._memory.reset()
 
     def reset(self, seed: int | None, info: dict[str, Any]) -> None:
-        """New episode: limits and radius from ``info["robot"]``; the MPC is reused (reset) when
+        """New episode: limits, radius and camera (for the obstacle memory) from
+        ``info["robot"]``; the MPC is reused (reset) when
         the limits are unchanged, rebuilt otherwise. The baseline is deterministic: ``seed`` is
         unused."""
         cfg = self.config
