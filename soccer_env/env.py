@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from typing import Any, ClassVar
 
 import numpy as np
@@ -183,8 +182,7 @@ class SoccerParallelEnv(ParallelEnv):
         self._goal_xy = [tuple(g.tolist()) for g in self._goals]
         self._goal_x = self._team_sign * geometry.half_length  # x of the goal each robot attacks
         self._metrics = EpisodeMetrics(cfg.physics.ball_radius, cfg.robot.reach_distance)
-        cam = getattr(self._perception, "config", None)
-        camera = (cam.fov, cam.max_range) if cam is not None else (2.0 * math.pi, math.inf)
+        camera = self._perception.camera
         self._robot_info = {
             a: robot_info(cfg.robot, self.robot_teams[self._index[a]], camera)
             for a in self.possible_agents

@@ -17,13 +17,10 @@ from soccer_env.config import RobotConfig
 from soccer_env.state import Percept, WorldState
 
 
-def robot_info(
-    cfg: RobotConfig, team: str, camera: tuple[float, float] = (2.0 * math.pi, math.inf)
-) -> dict[str, Any]:
+def robot_info(cfg: RobotConfig, team: str, camera: tuple[float, float]) -> dict[str, Any]:
     """The static ``info["robot"]`` entry a planner needs.
 
-    :param camera: the perception's (full field of view [rad], detection range [m]); ground truth
-        sees everything: (2 pi, inf).
+    :param camera: the perception's ``camera`` (full field of view [rad], detection range [m]).
     """
     return {
         "radius": cfg.radius,
@@ -68,10 +65,12 @@ def perfect_percepts(
     ball[:] = state.ball_position  # one row per percept
     if gather is not None:
         obst, ovel, ids_all = bodies[gather], bvel[gather], gather.copy()
+        ages = np.zeros(gather.shape)
     else:
         obst = [bodies[ids] for ids in others]
         ovel = [bvel[ids] for ids in others]
         ids_all = [ids.copy() for ids in others]
+        ages = [np.zeros(len(ids)) for ids in others]
     return [
         Percept(
             pose=pose[i],
@@ -82,7 +81,7 @@ def perfect_percepts(
             obstacles=obst[i],
             obstacle_velocity=ovel[i],
             obstacle_ids=ids_all[i],
-            obstacle_age=np.zeros(len(ids_all[i])),
+            obstacle_age=ages[i],
         )
         for i in range(len(others))
     ]

@@ -45,6 +45,7 @@ from agents.baseline.search import SearchPattern
 from planners.davg import DAVGPlanner
 from planners.mpc import LinearMPC, MPCSolution, NonlinearMPC
 from planners.trajectory import sample_path
+from soccer_env.perception import PerceptionConfig
 
 # A first segment shorter than this (the robot standing on a polygon vertex) has an arbitrary
 # direction; the timed reference would turn in place toward it on every replan and the robot
@@ -52,7 +53,7 @@ from planners.trajectory import sample_path
 MIN_FIRST_SEGMENT = 0.15
 # (full field of view [rad], range [m]) assumed when info["robot"] has no "camera": the
 # perception's default camera.
-DEFAULT_CAMERA = (float(np.deg2rad(90.0)), 7.0)
+DEFAULT_CAMERA = (PerceptionConfig().fov, PerceptionConfig().max_range)
 
 STAGES = ("obstacles", "davg", "trajectory", "mpc", "total")
 
@@ -123,8 +124,9 @@ class DAVGMPCController(Controller):
         self._clear_episode()
 
     def _make_memory(self, robot: Any) -> ObstacleMemory:
-        """The obstacle memory for the env's camera (``info["robot"]["camera"]``), 90 degrees
-        and 7 m when the info has none; ``config.camera_fov`` overrides the field of view."""
+        """The obstacle memory for the env's camera (``info["robot"]["camera"]``; the
+        perception's default camera when the info has none); ``config.camera_fov`` overrides the
+        field of view."""
         cfg = self.config
         camera = robot.get("camera") if isinstance(robot, dict) else None
         fov, max_range = DEFAULT_CAMERA

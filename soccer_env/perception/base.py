@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Protocol
 
 import numpy as np
@@ -12,6 +13,12 @@ from soccer_env.state import Percept, WorldState
 class Perception(Protocol):
     """Turns ground truth into one :class:`Percept` per robot, once per control step."""
 
+    @property
+    def camera(self) -> tuple[float, float]:
+        """(full horizontal field of view [rad], detection range [m]), as ``info["robot"]``
+        publishes it."""
+        ...
+
     def reset(self, state: WorldState, rng: np.random.Generator) -> None:
         """Start a new episode; all randomness must come from ``rng``."""
 
@@ -21,6 +28,8 @@ class Perception(Protocol):
 
 class PerfectPerception:
     """Ground truth, everything visible: the debugging setting."""
+
+    camera = (2.0 * math.pi, math.inf)
 
     def reset(self, state: WorldState, rng: np.random.Generator) -> None:
         self._n = state.n_robots

@@ -49,6 +49,11 @@ class NoisyPerception:
         return self._last
 
     @property
+    def camera(self) -> tuple[float, float]:
+        """(full field of view [rad], detection range [m]) of the configured camera."""
+        return (self.config.fov, self.config.max_range)
+
+    @property
     def last_pose_error(self) -> np.ndarray | None:
         """The undelayed (n_r, 3) pose error added at the last step (None before any)."""
         return self._pose.last_error() if self._stepped else None

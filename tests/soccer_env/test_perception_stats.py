@@ -227,8 +227,9 @@ def test_track_memory_reports_then_forgets_with_growing_radius() -> None:
     for _ in range(20):
         p = model.perceive(state)[0]
         if 1 in p.obstacle_ids:
-            radii.append(p.obstacles[list(p.obstacle_ids).index(1), 2])
-            ages.append(p.obstacle_age[list(p.obstacle_ids).index(1)])
+            j = list(p.obstacle_ids).index(1)
+            radii.append(p.obstacles[j, 2])
+            ages.append(p.obstacle_age[j])
             np.testing.assert_allclose(p.obstacles[0, :2], [2.0, 0.0])
             np.testing.assert_allclose(p.obstacle_velocity[0], 0.0)
         assert not model.last_fresh[0].any()
