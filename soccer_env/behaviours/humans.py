@@ -171,8 +171,8 @@ class Sudden:
     """The paper's Fig. 13 test: an obstacle that appears in front of a robot.
 
     Inactive (parked) until ``time``; at the first step at or after it, teleports ``distance`` m
-    in front of robot ``target`` along its true heading, stands there for ``duration`` s, then is
-    parked again.
+    in front of robot ``target`` along its true heading (clipped to the field lines), stands there
+    for ``duration`` s, then is parked again.
 
     :param time: appearance time (s, >= 0).
     :param distance: centre distance in front of the target (m, > 0).
@@ -211,8 +211,14 @@ class Sudden:
                 self._parked = True
                 return HumanCommand(velocity=still, active=False, teleport=teleport)
             x, y, th = state.robot_pose[self.target_index]
+            # In front of the target, but on the pitch (a robot facing a line from near it
+            # would otherwise put the body in the run-off or the wall).
+            f = state.field
             self.spot = np.array(
-                [x + self.distance * math.cos(th), y + self.distance * math.sin(th)]
+                [
+                    min(max(x + self.distance * math.cos(th), -f.half_length), f.half_length),
+                    min(max(y + self.distance * math.sin(th), -f.half_width), f.half_width),
+                ]
             )
             self.appeared_at = t
             return HumanCommand(velocity=still, teleport=self.spot.copy())

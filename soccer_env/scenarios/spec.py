@@ -227,6 +227,31 @@ def check_scenario_fits(scenario: Scenario, field: FieldConfig) -> None:
     check(f"ball {kind}", lines, xs, ys, 0.0)
 
 
+def check_start_overlaps(scenario: Scenario, robot_radius: float, ball_radius: float) -> None:
+    """``ValueError`` naming the scenario and both bodies if two fixed start placements overlap:
+    robots, active humans (inactive ones are off the pitch at the start) and the ball. Spawn
+    regions are drawn clear of everything by :func:`sample_start` and are not checked here."""
+    discs: list[tuple[str, float, float, float]] = []
+    for name, r in zip(scenario.robot_names(), scenario.robots, strict=True):
+        if r.pose is not None:
+            discs.append((f"robot {name}", r.pose[0], r.pose[1], robot_radius))
+    for j, h in enumerate(scenario.humans):
+        if h.position is not None and h.active:
+            discs.append((f"human {j}", h.position[0], h.position[1], h.radius))
+    if scenario.ball is not None:
+        discs.append(("the ball", scenario.ball[0], scenario.ball[1], ball_radius))
+    for a in range(len(discs)):
+        na, xa, ya, ra = discs[a]
+        for b in range(a + 1, len(discs)):
+            nb, xb, yb, rb = discs[b]
+            depth = ra + rb - math.hypot(xa - xb, ya - yb)
+            if depth > 1e-9:
+                raise ValueError(
+                    f"scenario {scenario.name!r}: {na} at ({xa:g}, {ya:g}) overlaps {nb} at "
+                    f"({xb:g}, {yb:g}) by {depth:.3f} m: move one of them"
+                )
+
+
 def _span(v: tuple[float, float]) -> str:
     return f"{v[0]:g}" if v[0] == v[1] else f"[{v[0]:g}, {v[1]:g}]"
 

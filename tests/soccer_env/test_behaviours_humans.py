@@ -137,6 +137,18 @@ def test_sudden_obstacle_appears_in_front_of_the_target() -> None:
     assert appeared == pytest.approx(1.0)
 
 
+def test_sudden_obstacle_stays_on_the_pitch_in_front_of_a_robot_facing_a_line() -> None:
+    w = world(humans=((5.0, -5.0),), robot=(6.2, 4.0, 0.6))  # near the corner, facing out
+    s = make_human_behaviour("sudden", time=0.0, distance=2.0, duration=2.0, target="blue_0")
+    state = w.state()
+    s.reset(0, state, np.random.default_rng(0))
+    state = w.step(np.zeros((1, 4)), [s.act(0, state, DT)])
+    assert state.human_active[0]
+    np.testing.assert_allclose(
+        state.human_position[0], [w.field.half_length, w.field.half_width], atol=1e-9
+    )
+
+
 def test_sudden_unknown_target() -> None:
     s = make_human_behaviour("sudden", target="red_3")
     with pytest.raises(ValueError, match=r"target: no robot named 'red_3'"):
