@@ -19,7 +19,7 @@ from soccer_env.perception import PerfectPerception, make_perception
 from soccer_env.render import Overlay
 from soccer_env.rewards import gotoball_step, match_step, zero_terms
 from soccer_env.scenarios import Scenario, resolve_scenario, sample_start
-from soccer_env.scenarios.spec import check_scenario_fits
+from soccer_env.scenarios.spec import check_scenario_fits, check_start_overlaps
 from soccer_env.state import Percept, WorldState
 from soccer_env.world import World
 
@@ -78,8 +78,16 @@ class SoccerParallelEnv(ParallelEnv):
     was last detected, 0 = seen now), ``"truth"`` (pose, velocity, ball, ball_velocity,
     obstacles (k, 3) of all other active bodies), ``"robot"`` (radius, team, limits, camera: the
     perception's full ``fov`` [rad] and ``max_range`` [m]), ``"target"`` (2,), ``"time"`` (s),
-    ``"rewards"`` (per-term), and at the agent's last step ``"episode_metrics"`` (see
-    :mod:`soccer_env.info` and :mod:`soccer_env.metrics`).
+    ``"rewards"`` (per-term), and at the agent's last step ``"episode_metrics"``: ``collisions``,
+    ``collisions_by_type``, ``time_to_ball`` (s until the true gap is within ``reach_distance``,
+    None if never), ``time_to_first_sight`` (s until the robot's own percept first shows the ball
+    visible, checked at reset and after every step; None if never; 0 with ground truth),
+    ``time_to_ball_lower_bound`` (s: the start gap minus ``reach_distance``, at least 0, over
+    ``vx_max``), ``success``, ``path_length``, ``min_clearance``, ``goals``, ``goals_conceded``
+    (see :mod:`soccer_env.info` and :mod:`soccer_env.metrics`). Perception option
+    ``ball_known=True`` (e.g. ``{"preset": "default", "ball_known": True}``) gives every robot
+    the ball every step, visible at its true position plus ``detection_noise``, as a shared team
+    ball model would: navigation without search.
 
     ## Rewards
 
@@ -144,6 +152,7 @@ class SoccerParallelEnv(ParallelEnv):
         self.scenario: Scenario = resolve_scenario(cfg.scenario, f"{cfg.task.kind}_default")
         sc = self.scenario
         check_scenario_fits(sc, cfg.field)
+        check_start_overlaps(sc, cfg.robot.radius, cfg.physics.ball_radius)
         self.robot_names = sc.robot_names()
         self.robot_teams = tuple(r.team for r in sc.robots)
         self.possible_agents = list(sc.external_names())
@@ -181,7 +190,9 @@ class SoccerParallelEnv(ParallelEnv):
         self._goals = [geometry.opponent_goal(t) for t in self.robot_teams]
         self._goal_xy = [tuple(g.tolist()) for g in self._goals]
         self._goal_x = self._team_sign * geometry.half_length  # x of the goal each robot attacks
-        self._metrics = EpisodeMetrics(cfg.physics.ball_radius, cfg.robot.reach_distance)
+        self._metrics = EpisodeMetrics(
+            cfg.physics.ball_radius, cfg.robot.reach_distance, cfg.robot.vx_max
+        )
         camera = self._perception.camera
         self._robot_info = {
             a: robot_info(cfg.robot, self.robot_teams[self._index[a]], camera)
@@ -253,7 +264,7 @@ class SoccerParallelEnv(ParallelEnv):
         self._observe_world()
         self._metrics.reset(state, self.robot_teams)
         # Per-robot step-to-step quantities as lists: the step works on them with scalars.
-        self._prev_gap = self._metrics.update(state, self.world.collisions)
+        self._prev_gap = self._metrics.update(state, self.world.collisions, percepts=self._percepts)
         self._prev_ball_goal = self._ball_to_goal(state).tolist()
         self._prev_collisions = [0] * len(self.robot_names)
         reach = cfg.robot.reach_distance
@@ -318,7 +329,7 @@ class SoccerParallelEnv(ParallelEnv):
 
         state = self._observe_world()
         bodies, _, active = self._bodies_cache
-        gap_l = self._metrics.update(state, world.collisions, bodies, active)
+        gap_l = self._metrics.update(state, world.collisions, bodies, active, self._percepts)
         # Progress terms compare the previous step with these; after a restart teleport they are
         # taken at the ball's position before the jump (its real motion counts, the jump not),
         # while the bookkeeping for the next step starts from the new position.

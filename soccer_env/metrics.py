@@ -1,14 +1,16 @@
-"""Per-robot episode metrics from ground truth: collisions, time to ball, path, clearance, goals."""
+"""Per-robot episode metrics: collisions, time to ball (and its lower bound), path, clearance,
+goals from ground truth; time to first sight of the ball from the robot's own percepts."""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
 from soccer_env.collisions import COLLISION_TYPES
-from soccer_env.state import WorldState
+from soccer_env.state import Percept, WorldState
 
 
 def ball_gap(state: WorldState, ball_radius: float) -> np.ndarray:
@@ -44,9 +46,11 @@ class EpisodeMetrics:
     do, operation for operation (``sqrt(dx * dx + dy * dy)``, then ``- r``).
     """
 
-    def __init__(self, ball_radius: float, reach_distance: float) -> None:
+    def __init__(self, ball_radius: float, reach_distance: float, top_speed: float) -> None:
+        """:param top_speed: the robots' top forward speed (m/s), for the time-to-ball bound."""
         self.ball_radius = ball_radius
         self.reach_distance = reach_distance
+        self.top_speed = top_speed
 
     def reset(self, state: WorldState, teams: tuple[str, ...]) -> None:
         n = state.n_robots
@@ -58,7 +62,13 @@ class EpisodeMetrics:
         self.goals = {"blue": 0, "red": 0}
         self.collisions = np.zeros((n, len(COLLISION_TYPES)), dtype=np.int64)
         self._radius_src: np.ndarray | None = None
-        self._mark_reached(state, ball_gap(state, self.ball_radius).tolist())
+        gap = ball_gap(state, self.ball_radius).tolist()
+        reach, speed = self.reach_distance, self.top_speed
+        # Straight at the ball at top speed from the first instant: no turn, no acceleration.
+        self.time_to_ball_lower_bound = [max(0.0, g - reach) / speed for g in gap]
+        self.time_to_first_sight: list[float | None] = [None] * n
+        self._unseen = n  # robots that have not seen the ball yet
+        self._mark_reached(state, gap)
 
     def _mark_reached(self, state: WorldState, gap: list[float]) -> None:
         reach, ttb = self.reach_distance, self.time_to_ball
@@ -66,14 +76,25 @@ class EpisodeMetrics:
             if g <= reach and ttb[i] is None:
                 ttb[i] = float(state.time)
 
+    def _mark_sighted(self, time: float, percepts: Sequence[Percept]) -> None:
+        first = self.time_to_first_sight
+        for i, p in enumerate(percepts):
+            if p.ball_visible and first[i] is None:
+                first[i] = time
+                self._unseen -= 1
+
     def update(
         self,
         state: WorldState,
         collisions: np.ndarray,
         bodies: np.ndarray | None = None,
         active: np.ndarray | None = None,
+        percepts: Sequence[Percept] | None = None,
     ) -> list[float]:
-        """Fold in one control step; returns each robot's ball gap (m)."""
+        """Fold in one control step (``percepts``: the robots' percepts of ``state``, for the
+        first sight of the ball); returns each robot's ball gap (m)."""
+        if percepts is not None and self._unseen:
+            self._mark_sighted(float(state.time), percepts)
         bodies = state.bodies() if bodies is None else bodies
         active = state.body_active() if active is None else active
         if self._radius_src is not state.robot_radius:  # shared between snapshots: cached
@@ -114,7 +135,17 @@ class EpisodeMetrics:
         self.goals[team] += 1
 
     def result(self, i: int, success: bool) -> dict[str, Any]:
-        """The ``episode_metrics`` dict of robot ``i``."""
+        """The ``episode_metrics`` dict of robot ``i``.
+
+        ``time_to_ball``: s until the robot's edge is within ``reach_distance`` of the ball's
+        (None if never); ``time_to_first_sight``: s until its percept first has
+        ``ball_visible`` (None if never); ``time_to_ball_lower_bound``: s, the start gap minus
+        ``reach_distance`` (at least 0) covered at ``top_speed`` from the first instant: no
+        turn, no acceleration, no obstacle, to normalise time to ball across scenarios. (A bound
+        for forward walking to a ball at rest; the box speed limits let a diagonal gait go up to
+        ``hypot(vx_max, vy_max)``, ~4% faster by default, and a ball rolling toward the robot
+        shortens the way.)
+        """
         team = self.teams[i]
         other = "red" if team == "blue" else "blue"
         clearance = float(self.min_clearance[i])
@@ -124,6 +155,8 @@ class EpisodeMetrics:
                 k: int(v) for k, v in zip(COLLISION_TYPES, self.collisions[i], strict=True)
             },
             "time_to_ball": self.time_to_ball[i],
+            "time_to_first_sight": self.time_to_first_sight[i],
+            "time_to_ball_lower_bound": float(self.time_to_ball_lower_bound[i]),
             "success": bool(success),
             "path_length": float(self.path_length[i]),
             "min_clearance": clearance if np.isfinite(clearance) else None,

@@ -14,6 +14,7 @@ from typing import Any
 
 # Fields that are probabilities (checked against [0, 1]); every other numeric field must be >= 0.
 _PROBABILITIES = ("p_miss", "p_miss_ball", "p_flicker_off", "p_flicker_on")
+_FLAGS = ("occlusion", "ball_known")  # bool fields
 
 
 @dataclass(frozen=True)
@@ -27,6 +28,9 @@ class PerceptionConfig:
     Pose estimate (what the robot believes about itself): ``truth + sway + bias + white``, delayed
     by ``latency_steps`` control steps. The bias is an Ornstein-Uhlenbeck process; relocalisation
     jumps are Poisson events that add a Gaussian step to the bias (so they decay with it).
+
+    ``ball_known`` (default False) is an evaluation option, not noise: the ball is reported as a
+    shared team ball model would give it (see the field's comment).
     """
 
     # --- pose estimate ---
@@ -59,13 +63,20 @@ class PerceptionConfig:
     p_flicker_on: float = 0.3  # per step, off -> on probability
     memory: float = 0.5  # s, a body unseen for up to this long is still reported (last position)
     memory_inflation: float = 0.3  # m/s, remembered radius grows by this per second of age
+    # --- evaluation option ---
+    # A shared team ball model: every robot is given the ball every step as visible (age 0) at
+    # its true world position plus Gaussian noise of std ``detection_noise`` per axis (the
+    # zero-range detection noise, from a stream of its own), whatever the FOV, range, occlusion
+    # and misses; obstacles and the pose estimate are unaffected. Compares navigation without
+    # search. Off in every preset.
+    ball_known: bool = False
 
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name == "occlusion":
+            if f.name in _FLAGS:
                 if not isinstance(value, bool):
-                    raise ValueError(f"perception.occlusion: expected a bool, got {value!r}")
+                    raise ValueError(f"perception.{f.name}: expected a bool, got {value!r}")
                 continue
             if f.name == "latency_steps":
                 if isinstance(value, bool) or not isinstance(value, Integral) or value < 0:

@@ -35,7 +35,9 @@ flicker chains are run ahead and folded with the misses into one per-step gate, 
 ghost counts and ghost placements are pre-drawn; a step consumes one row.
 
 The ball follows steps 1, 2, 4 (``p_miss_ball``) and 5; its last estimate is kept indefinitely
-with its age, as :class:`~soccer_env.state.Percept` requires.
+with its age, as :class:`~soccer_env.state.Percept` requires. (With ``ball_known`` the percepts
+take the ball from :class:`~soccer_env.perception.model.BallModel` instead; this model still
+runs unchanged.)
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from soccer_env.perception.config import PerceptionConfig
-from soccer_env.perception.detection import NO_SHADOW, DetectionModel, Detections
+from soccer_env.perception.detection import BLOCK, NO_SHADOW, DetectionModel, Detections
 from soccer_env.perception.pose import PoseEstimator
 from soccer_env.state import Percept, WorldState
 
@@ -20,10 +20,14 @@ class NoisyPerception:
     :mod:`soccer_env.perception.pose` and :mod:`soccer_env.perception.detection` for the model.
     All randomness comes from the generator passed to :meth:`reset`.
 
+    With ``config.ball_known`` the percepts' ball comes from a :class:`BallModel` instead of the
+    camera (whose ball detections still run, so the detection stream is unchanged).
+
     After each :meth:`perceive`, :attr:`last` holds the step's raw :class:`Detections`,
     :attr:`last_fresh` (per robot, a bool per obstacle row: detected this step, ghosts included)
     and :attr:`last_pose_error` (the undelayed (n_r, 3) pose error added this step); these are
-    diagnostics for tests and privileged learning, not part of the percept.
+    the camera's diagnostics for tests and privileged learning (``ball_known`` leaves them as
+    they are), not part of the percept.
 
     :param config: the noise model.
     :param dt: control period (s); rates (1/s) and the memory (s) are converted with it.
@@ -40,6 +44,7 @@ class NoisyPerception:
         self._last: Detections | None = None
         self._stepped = False  # perceive has run (then self._last None means: not built yet)
         self._fresh_rows: list[np.ndarray] | None = []
+        self._known: BallModel | None = None
 
     @property
     def last(self) -> Detections | None:
@@ -76,15 +81,20 @@ class NoisyPerception:
 
     def reset(self, state: WorldState, rng: np.random.Generator) -> None:
         self._rng = rng
-        # Separate streams so adding a ghost does not shift every later pose draw.
+        # Separate streams so adding a ghost does not shift every later pose draw. The
+        # ball_known stream is a third child, spawned only when used: the first two (and so the
+        # poses and detections) are the same with and without it.
+        known = self.config.ball_known
         try:
-            pose_rng, det_rng = rng.spawn(2)
+            pose_rng, det_rng, *rest = rng.spawn(3 if known else 2)
         except (TypeError, ValueError):  # a bit generator without a SeedSequence
             pose_rng = det_rng = rng
+            rest = [rng]
         n_r, n_h = state.n_robots, state.n_humans
         n_b = n_r + n_h
         self._pose.reset(n_r, pose_rng)
         self._det.reset(n_r, n_b, det_rng)
+        self._known = BallModel(self.config.detection_noise, n_r, rest[0]) if known else None
         self._shape = (n_r, n_h)
         # Per-step buffers (internal only: nothing handed out points into them).
         self._targets = np.empty(n_b + 1, dtype=complex)  # robots, humans, ball
@@ -180,6 +190,9 @@ class NoisyPerception:
         balls = position.take(ball_cells).view(float).reshape(n_r, 2)  # NaN if never seen
         visible = grid.seen.take(ball_cells).tolist()
         ages = grid.age.take(ball_cells).tolist()
+        if self._known is not None:  # a shared ball model replaces the camera's ball
+            balls = self._known.step(state.ball_position)
+            visible, ages = [True] * n_r, [0.0] * n_r
         ghosts = grid.ghosts
         out: list[Percept] = []
         cuts = [0]
@@ -200,3 +213,28 @@ class NoisyPerception:
         self._cuts = cuts
         self._fresh_rows = None
         return out
+
+
+class BallModel:
+    """A shared team ball model (``PerceptionConfig.ball_known``): every robot gets the true ball
+    position plus isotropic Gaussian noise of std ``noise`` per axis, drawn per robot and step.
+
+    The noise is drawn :data:`BLOCK` steps at a time from its own generator.
+    """
+
+    def __init__(self, noise: float, n_robots: int, rng: np.random.Generator) -> None:
+        self.noise = noise
+        self.n_r = n_robots
+        self.rng = rng
+        self._k = BLOCK  # next row of the current block; BLOCK = exhausted
+
+    def step(self, ball_position: np.ndarray) -> np.ndarray:
+        """(n_r, 2) ball estimates (a new array) for a true ball at ``ball_position``."""
+        if self.noise <= 0.0:
+            return np.tile(ball_position, (self.n_r, 1))
+        if self._k >= BLOCK:
+            self._z = self.noise * self.rng.standard_normal((BLOCK, self.n_r, 2))
+            self._k = 0
+        k = self._k
+        self._k = k + 1
+        return self._z[k] + ball_position

@@ -315,3 +315,16 @@ def test_every_family_runs_in_the_env(family):
             if terminated or truncated:
                 break
         env.close()
+
+
+def test_the_env_rejects_a_ball_inside_a_person():
+    with pytest.raises(ValueError, match=r"scenario 'bad': human 0 .* overlaps the ball"):
+        gymnasium.make(
+            "soccer_env/GoToBall-v0",
+            scenario={
+                "name": "bad",
+                "ball": [1.0, 0.0],
+                "robots": [{"team": "blue", "pose": [-3.0, 0.0, 0.0]}],
+                "humans": [{"position": [1.2, 0.0], "radius": 0.3}],
+            },
+        )

@@ -81,6 +81,8 @@ def test_probability_outside_unit_interval(name: str, value: float) -> None:
         ({"detection_noise": math.nan}, "detection_noise"),
         ({"p_miss": "0.1"}, "p_miss"),
         ({"occlusion": 1}, "occlusion"),
+        ({"ball_known": 1}, "ball_known"),
+        ({"ball_known": "yes"}, "ball_known"),
     ],
 )
 def test_other_invalid_values(kwargs: dict, field: str) -> None:
@@ -98,6 +100,17 @@ def test_from_dict_with_preset_base() -> None:
     assert c.p_miss == 0.3
     assert c.pose_noise_xy == 0.0
     assert PerceptionConfig.from_dict({"ghost_rate": 1.0}).ghost_rate == 1.0
+
+
+def test_ball_known_is_off_in_every_preset_and_set_through_from_dict() -> None:
+    for name in PRESETS:
+        assert PerceptionConfig.preset(name).ball_known is False
+    assert PerceptionConfig.scaled(2.0).ball_known is False
+    c = PerceptionConfig.from_dict({"preset": "default", "ball_known": True})
+    assert c.ball_known is True
+    assert c.fov == PerceptionConfig.default().fov  # the rest of the preset is kept
+    assert PerceptionConfig.from_dict({"noise_scale": 0.5, "ball_known": True}).ball_known
+    assert make_perception({"preset": "high", "ball_known": True}, dt=0.05).config.ball_known
 
 
 def test_unknown_preset_lists_the_presets() -> None:

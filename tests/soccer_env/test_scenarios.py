@@ -119,7 +119,7 @@ def test_unknown_behaviour_name_is_an_error():
     sc = Scenario(
         name="b",
         robots=(
-            RobotSpec(team="blue", pose=(0, 0, 0)),
+            RobotSpec(team="blue", pose=(-2, 0, 0)),
             RobotSpec(team="red", pose=(2, 0, 0), behaviour="idel"),
         ),
     )
