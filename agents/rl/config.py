@@ -35,7 +35,10 @@ class TrainConfig:
 
     algo: str = _f("ppo", "algorithm: ppo | sac")
     env_id: str = _f("soccer_env/GoToBall-v0", "Gymnasium id: soccer_env/GoToBall-v0 | Match-v0")
-    scenario: str = _f("rl_mix", "training scenario: an agents.rl.envs preset or a library name")
+    scenario: str = _f(
+        "rl_mix",
+        "training scenario: an agents.rl.envs preset, generalisation[:families] or a library name",
+    )
     opponent: str = _f("interceptor", "behaviour of the scripted red robot(s) in the rl_* presets")
     opponent_tier: str = _f("medium", "skill tier of scripted opponents: easy | medium | hard")
     perception: str | None = _f("default", "perception preset (none|low|default|high) or None")

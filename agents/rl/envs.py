@@ -12,6 +12,10 @@ Training presets (``TrainConfig.scenario``) are built here from the env's public
 - ``rl_mix``: one of the three above, drawn per episode (the default, so the policy sees open and
   crowded pitches, blocking and racing opponents).
 
+- ``generalisation`` / ``generalisation:fam1,fam2``: a new instance of the benchmark's families
+  every episode, from the ``train`` split (the evaluation env: ``validation``), see
+  :mod:`agents.rl.family_env`.
+
 Any other name is looked up in the env's scenario library (``soccer_env.scenarios``).
 """
 
@@ -206,8 +210,26 @@ class ScenarioMixture(gymnasium.Env):
             env.close()
 
 
-def make_single_env(cfg: TrainConfig, render_mode: str | None = None) -> ScenarioMixture:
-    """One training env for ``cfg`` (not vectorised, not normalised)."""
+def make_single_env(
+    cfg: TrainConfig, render_mode: str | None = None, *, eval_env: bool = False
+) -> gymnasium.Env:
+    """One training env for ``cfg`` (not vectorised, not normalised). With ``scenario =
+    "generalisation[:families]"`` a :class:`~agents.rl.family_env.FamilyMixture` on the
+    ``train`` split, or on ``validation`` for the evaluation env (``eval_env``)."""
+    from agents.rl.family_env import FamilyMixture, parse_families
+
+    families = parse_families(cfg.scenario)
+    if families is not None:
+        return FamilyMixture(
+            cfg.env_id,
+            families,
+            split="validation" if eval_env else "train",
+            perception=cfg.perception,
+            tier=None,
+            n_obs_bodies=cfg.n_obs_bodies,
+            render_mode=render_mode,
+            task=cfg.task_overrides(),
+        )
     return ScenarioMixture(
         cfg.env_id,
         preset_scenarios(cfg.scenario, cfg.opponent, cfg.opponent_tier),
@@ -219,12 +241,12 @@ def make_single_env(cfg: TrainConfig, render_mode: str | None = None) -> Scenari
     )
 
 
-def _worker(cfg: TrainConfig, seed: int) -> Any:
+def _worker(cfg: TrainConfig, seed: int, eval_env: bool = False) -> Any:
     def init() -> gymnasium.Env:
         import torch
 
         torch.set_num_threads(1)  # one core per worker: the machine is shared
-        env = Monitor(make_single_env(cfg), info_keywords=("is_success",))
+        env = Monitor(make_single_env(cfg, eval_env=eval_env), info_keywords=("is_success",))
         env.reset(seed=seed)
         env.action_space.seed(seed)
         return env
@@ -244,7 +266,7 @@ def make_vec_env(cfg: TrainConfig, *, eval_env: bool = False) -> VecEnv:
 
         venv: VecEnv = make_shared_vec_env(cfg, eval_env=eval_env)
     elif eval_env:
-        venv = DummyVecEnv([_worker(cfg, cfg.eval_seed)])
+        venv = DummyVecEnv([_worker(cfg, cfg.eval_seed, eval_env=True)])
     else:
         fns = [_worker(cfg, cfg.seed + rank) for rank in range(cfg.n_envs)]
         if cfg.vec_env == "subproc" and cfg.n_envs > 1:
