@@ -1,4 +1,5 @@
-"""Evaluate controllers on the scenario library with paired seeds (the README's main job).
+"""Evaluate controllers with paired seeds on the scenario library, the generalisation families
+(``--suite generalisation --split validation``) and scenario files (the README's main job).
 
 ``python -m scripts.evaluate --help`` lists the options; the logic lives in
 :mod:`agents.evaluation.cli`.

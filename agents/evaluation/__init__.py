@@ -1,12 +1,13 @@
-"""Evaluation: run controllers on the scenario library with paired seeds, record every episode,
-summarise with 95% bootstrap CIs, report as a table, markdown and plots.
+"""Evaluation: run controllers with paired seeds on the scenario library, the procedural
+generalisation families and scenario files (the suites), record every episode, summarise per
+suite with 95% bootstrap CIs, report as tables, markdown and plots.
 
 Usage::
 
     from agents.evaluation import evaluate, format_table
-    res = evaluate(["davg_lmpc", "straight_chaser"], ["paper_fig10"], 10, workers=2,
-                   records_path="results/records.jsonl")
-    print(format_table(res.summary))
+    res = evaluate(["davg_lmpc", "straight_chaser"], ["paper_fig10", "crowd"], 10, instances=5,
+                   split="validation", workers=2, records_path="results/records.jsonl")
+    print(format_table([r for r in res.summary if r["suite"] == "generalisation"]))
 """
 
 from agents.evaluation.episode import (
@@ -18,13 +19,16 @@ from agents.evaluation.episode import (
     controller_seed,
     env_seed,
 )
+from agents.evaluation.plots import plot
 from agents.evaluation.records import RecordWriter, read_records
-from agents.evaluation.report import format_table, markdown_table, plot, write_markdown
+from agents.evaluation.report import format_table, markdown_table, write_markdown
 from agents.evaluation.runner import EvaluationResult, evaluate
 from agents.evaluation.stats import Estimate, km_median, km_median_ci, mean_ci
+from agents.evaluation.suites import SUITES, with_ball_known
 from agents.evaluation.summary import rows_as_dicts, summarize
 
 __all__ = [
+    "SUITES",
     "ControllerSpec",
     "EpisodeRunner",
     "EpisodeTask",
@@ -45,5 +49,6 @@ __all__ = [
     "read_records",
     "rows_as_dicts",
     "summarize",
+    "with_ball_known",
     "write_markdown",
 ]

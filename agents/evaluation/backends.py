@@ -3,13 +3,18 @@
 Each backend yields records as episodes finish (in completion order; the caller sorts). Workers
 keep an :class:`~agents.evaluation.episode.EpisodeRunner` (env + controller caches) for their
 lifetime. Episodes are independent and seeded from their task alone, so the results do not depend
-on the backend or the number of workers.
+on the backend or the number of workers. Local worker processes exit as soon as the parent dies
+(even by SIGKILL, mid-episode): a watchdog thread in each waits for it.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import multiprocessing
+import multiprocessing.connection
 import os
+import threading
+import time
 from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
@@ -23,9 +28,27 @@ REPO_ROOT = str(Path(__file__).resolve().parents[2])
 _WORKER: EpisodeRunner | None = None
 
 
-def _init_worker(settings: RunSettings) -> None:
+def _watch_parent(parent_pid: int) -> None:
+    """Exit this process when the parent ``parent_pid`` is gone: wait for the parent's sentinel
+    (portable, no polling), then confirm on POSIX that we were re-parented (the sentinel also
+    fires if the parent merely closed its end)."""
+    parent = multiprocessing.parent_process()
+    if parent is not None and parent.sentinel is not None:
+        multiprocessing.connection.wait([parent.sentinel])
+        if os.name == "nt":
+            os._exit(1)
+    while os.getppid() == parent_pid:
+        time.sleep(0.25)
+    os._exit(1)
+
+
+def _init_worker(settings: RunSettings, parent_pid: int | None = None) -> None:
     global _WORKER
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+    if parent_pid is not None:
+        threading.Thread(
+            target=_watch_parent, args=(parent_pid,), name="exit-with-parent", daemon=True
+        ).start()
     _WORKER = EpisodeRunner(settings)
 
 
@@ -50,7 +73,8 @@ def run_processes(
     or an OSQP build using OpenMP), at most ``2 * workers`` tasks in flight."""
     ctx = multiprocessing.get_context("spawn")
     pending = list(reversed(tasks))
-    with ProcessPoolExecutor(workers, ctx, initializer=_init_worker, initargs=(settings,)) as ex:
+    init = (settings, os.getpid())
+    with ProcessPoolExecutor(workers, ctx, initializer=_init_worker, initargs=init) as ex:
         futures = set()
         while pending or futures:
             while pending and len(futures) < 2 * workers:
@@ -124,6 +148,9 @@ def run_tasks(
         raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    # Workers may run in another directory (Ray): give them absolute scenario file paths.
+    files = tuple(str(Path(f).resolve()) for f in settings.scenario_files)
+    settings = dataclasses.replace(settings, scenario_files=files)
     if backend == "ray":
         return run_ray(tasks, settings, workers, ray_address)
     if workers == 1 or len(tasks) <= 1:

@@ -1,9 +1,11 @@
 """Per-episode records as JSON Lines, appended (and flushed) as episodes finish, so an
 interrupted run loses nothing already written and can resume.
 
-Line 1 is a header ``{"type": "run", "settings": ...}``; every other line one episode record. On
-resume the header must match the new run's settings (else the records would mix two experiments),
-and a truncated last line (the process died mid-write) is ignored.
+Line 1 is a header ``{"type": "run", "settings": ..., "controllers": ...}``; every other line one
+episode record (a resume that adds controllers appends an updated header). On resume the file must
+start with a header matching the new run's settings and controller specs (else the records would
+mix two experiments); a truncated line (the process died mid-write) is ignored, and a later record
+of an episode supersedes an earlier one (failed episodes are run again).
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -40,14 +43,34 @@ def dumps(record: dict[str, Any]) -> str:
     return json.dumps(_clean(record), default=_default, sort_keys=True)
 
 
+#: Keys (and types) every episode record has; a line without them is not a record.
+_RECORD_KEYS = (("controller", str), ("scenario", str), ("episode", int), ("status", str))
+
+
+def _is_record(obj: Any) -> bool:
+    return obj.get("type") == "episode" and all(
+        isinstance(obj.get(k), t) and not isinstance(obj.get(k), bool) for k, t in _RECORD_KEYS
+    )
+
+
+def _is_header(obj: Any) -> bool:
+    return (
+        isinstance(obj, dict) and obj.get("type") == "run" and isinstance(obj.get("settings"), dict)
+    )
+
+
 def read_records(path: str | Path) -> tuple[dict[str, Any] | None, list[dict[str, Any]]]:
-    """(header or None, episode records) of a JSONL file; unparsable lines are skipped."""
+    """(last header or None, episode records) of a JSONL file, in file order.
+
+    Unparsable lines (cut short by an interruption) are skipped silently; a line that is valid
+    JSON but neither a header nor an episode record is skipped with a warning naming its line.
+    """
     header, records = None, []
     p = Path(path)
     if not p.exists():
         return None, []
-    with p.open(encoding="utf-8") as fh:
-        for line in fh:
+    with p.open(encoding="utf-8", errors="replace") as fh:
+        for lineno, line in enumerate(fh, start=1):
             line = line.strip()
             if not line:
                 continue
@@ -55,36 +78,96 @@ def read_records(path: str | Path) -> tuple[dict[str, Any] | None, list[dict[str
                 obj = json.loads(line)
             except json.JSONDecodeError:
                 continue  # a line cut short by an interruption
-            if obj.get("type") == "run":
+            if _is_header(obj):
                 header = obj
-            elif obj.get("type") == "episode":
+            elif isinstance(obj, dict) and _is_record(obj):
                 records.append(obj)
+            else:
+                warnings.warn(
+                    f"{p}:{lineno}: not an episode record or run header, skipped: {line[:80]}",
+                    stacklevel=2,
+                )
     return header, records
 
 
-class RecordWriter:
-    """Appends records to ``path``; ``resume`` keeps the existing ones (settings must match)."""
+def first_line(path: Path) -> Any:
+    """The first non-empty line of ``path`` parsed as JSON (``None`` for an empty file,
+    ``...`` for a line that is not JSON)."""
+    with path.open(encoding="utf-8", errors="replace") as fh:
+        for line in fh:
+            if line.strip():
+                try:
+                    return json.loads(line)
+                except json.JSONDecodeError:
+                    return ...
+    return None
 
-    def __init__(self, path: str | Path, settings: dict[str, Any], *, resume: bool) -> None:
+
+def _controller_conflicts(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
+    return [
+        f"controller {label!r} was run as {old[label]}, this run has {spec}"
+        for label, spec in new.items()
+        if label in old and old[label] != spec
+    ]
+
+
+class RecordWriter:
+    """Appends records to ``path``.
+
+    The header holds the run ``settings`` and the ``controllers`` ``{label: {name, kwargs}}``.
+    ``resume`` keeps the existing records: the file must start with a header whose settings equal
+    this run's and whose controllers agree on every shared label (new labels are added with a
+    fresh header line). ``overwrite`` (without ``resume``) truncates an existing file; the file is
+    only touched once the writer is built, i.e. after the run was validated.
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        settings: dict[str, Any],
+        *,
+        resume: bool,
+        overwrite: bool = False,
+        controllers: dict[str, Any] | None = None,
+    ) -> None:
         self.path = Path(path)
-        header = {"type": "run", "settings": json.loads(dumps(settings))}
+        ctrls = json.loads(dumps(controllers or {}))
+        header = {"type": "run", "settings": json.loads(dumps(settings)), "controllers": ctrls}
         self.existing: list[dict[str, Any]] = []
-        if self.path.exists() and self.path.stat().st_size > 0:
-            if not resume:
+        existing = self.path.exists() and first_line(self.path) is not None
+        if existing and not (resume or overwrite):
+            raise ValueError(
+                f"records file {self.path} exists: pass resume=True (--resume) to continue "
+                "it, overwrite=True (--overwrite) to start it afresh, or choose another path"
+            )
+        if existing and resume:
+            first = first_line(self.path)
+            if not _is_header(first):
                 raise ValueError(
-                    f"records file {self.path} exists: pass resume=True (--resume) to continue "
-                    "it, or choose another path"
+                    f"cannot resume {self.path}: its first line is not a run header "
+                    '{"type": "run", "settings": {...}}, so the settings its records were made '
+                    "with are unknown; start a new records file (--overwrite or another path)"
                 )
             old, self.existing = read_records(self.path)
-            if old is not None and old.get("settings") != header["settings"]:
+            assert old is not None
+            if old.get("settings") != header["settings"]:
                 raise ValueError(
                     f"cannot resume {self.path}: it was written with settings {old['settings']}, "
                     f"this run has {header['settings']}"
                 )
+            old_ctrls = old.get("controllers")
+            if not isinstance(old_ctrls, dict):
+                raise ValueError(
+                    f"cannot resume {self.path}: its header names no controller specs (written "
+                    "by an older version); start a new records file"
+                )
+            conflicts = _controller_conflicts(old_ctrls, ctrls)
+            if conflicts:
+                raise ValueError(f"cannot resume {self.path}: " + "; ".join(conflicts))
             self._fh = self.path.open("a", encoding="utf-8")
             self._ensure_newline()
-            if old is None:
-                self._write(header)
+            if any(label not in old_ctrls for label in ctrls):
+                self._write({**header, "controllers": {**old_ctrls, **ctrls}})
         else:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self._fh = self.path.open("w", encoding="utf-8")

@@ -1,4 +1,7 @@
-"""The summary as a text table, a markdown report and PNG plots (matplotlib, Agg backend)."""
+"""The summary as text and markdown tables, and the markdown report: per suite its table, the
+rliable aggregates (:mod:`.aggregate`) and the Pareto plots, under a header stating the protocol
+(command, suites, split, instances, seeds, perception, ball_known, wall time). The plots
+themselves are drawn by :mod:`.plots`."""
 
 from __future__ import annotations
 
@@ -8,10 +11,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from agents.evaluation.stats import Estimate, km_curve
-from agents.evaluation.summary import ALL, _values
+from agents.evaluation.stats import Estimate
+from agents.evaluation.summary import DEFAULT_SUITE, suite_of
 
 COLUMNS = (
     ("controller", "controller"),
@@ -22,6 +23,8 @@ COLUMNS = (
     ("collisions", "collisions"),
     ("robot/human/wall", None),
     ("t_ball med [s]", "time_to_ball"),
+    ("t_sight [s]", "time_to_first_sight"),
+    ("t_appr [s]", "approach_time"),
     ("path [m]", "path_length"),
     ("min clear [m]", "min_clearance"),
 )
@@ -44,19 +47,28 @@ def fmt(est: Estimate, digits: int = 2) -> str:
     return f"{_num(est.value, digits)} [{_num(est.low, digits)}, {_num(est.high, digits)}]"
 
 
+KM_COLUMNS = ("time_to_ball", "time_to_first_sight", "approach_time")
+
+
 def table_rows(rows: Sequence[dict[str, Any]]) -> list[list[str]]:
-    out = [[c for c, _ in COLUMNS]]
+    """Header and cells of the table; a ``suite`` column first when the rows span suites."""
+    columns = list(COLUMNS)
+    if len({r.get("suite", DEFAULT_SUITE) for r in rows}) > 1:
+        columns.insert(0, ("suite", "suite"))
+    out = [[c for c, _ in columns]]
     for r in rows:
         line = []
-        for _, key in COLUMNS:
+        for _, key in columns:
             if key is None:
                 line.append(
                     "/".join(
                         _num(r[f"collisions_{k}"].value, 2) for k in ("robot", "human", "wall")
                     )
                 )
+            elif key not in r:  # rows summarised before the metric existed
+                line.append("-")
             elif isinstance(r[key], Estimate):
-                line.append(fmt(r[key], 1 if key == "time_to_ball" else 2))
+                line.append(fmt(r[key], 1 if key in KM_COLUMNS else 2))
             else:
                 line.append(str(r[key]))
         out.append(line)
@@ -80,86 +92,102 @@ def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
     return "\n".join([head, sep, *body])
 
 
-def plot(result: Any, out_dir: str | Path, prefix: str = "eval") -> list[Path]:
-    """Bar charts (collisions per episode, success rate, KM median time-to-ball, each with 95% CI
-    error bars) and KM time-to-ball curves per scenario. Returns the PNG paths."""
-    os.environ.setdefault("MPLBACKEND", "Agg")
-    import matplotlib
+SUITE_TITLES = {
+    "library": "Library scenes",
+    "generalisation": "Generalisation families",
+    "files": "Scenario files",
+}
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    rows = [r for r in result.summary if r["scenario"] != ALL]
-    ctrls, scens = result.controllers, result.scenarios
-    paths = []
-    width = 0.8 / max(1, len(ctrls))
-    x = np.arange(len(scens))
-    for metric, label in (
-        ("collisions", "collisions per episode"),
-        ("success", "success rate"),
-        ("time_to_ball", "median time to ball [s] (KM; censored at the time limit)"),
-    ):
-        fig, ax = plt.subplots(figsize=(max(6, 1.6 * len(scens)), 4))
-        for i, c in enumerate(ctrls):
-            vals, lo, hi = [], [], []
-            for s in scens:
-                r = next((r for r in rows if r["controller"] == c and r["scenario"] == s), None)
-                e = r[metric] if r else Estimate(math.nan, math.nan, math.nan, 0)
-                cap = max(
-                    (
-                        rr["time_to_ball"].value
-                        for rr in rows
-                        if math.isfinite(rr["time_to_ball"].value)
-                    ),
-                    default=1.0,
-                )
-                v = e.value if math.isfinite(e.value) else (cap * 1.1 if e.n else math.nan)
-                vals.append(v)
-                # A percentile CI need not contain the point estimate; clamp for errorbar.
-                lo.append(max(0.0, v - e.low) if math.isfinite(e.low) else 0.0)
-                hi.append(max(0.0, e.high - v) if math.isfinite(e.high) else 0.0)
-            ax.bar(
-                x + (i - (len(ctrls) - 1) / 2) * width,
-                vals,
-                width,
-                yerr=[lo, hi],
-                capsize=2,
-                label=c,
+def _suites(result: Any) -> dict[str, list[str]]:
+    """Suite -> scenario names, from ``result.suites`` or (older results) the records."""
+    suites = getattr(result, "suites", None)
+    if suites:
+        return {k: list(v) for k, v in suites.items()}
+    out: dict[str, list[str]] = {}
+    for s in result.scenarios:
+        suite = next((suite_of(r) for r in result.records if r["scenario"] == s), DEFAULT_SUITE)
+        out.setdefault(suite, []).append(s)
+    return out
+
+
+def _counts(records: Sequence[dict[str, Any]], names: Sequence[str]) -> str:
+    """The number of distinct episodes per scenario (one number when they all agree)."""
+    per = {s: len({int(r["episode"]) for r in records if r["scenario"] == s}) for s in names}
+    values = sorted(set(per.values()))
+    if len(values) == 1:
+        return str(values[0])
+    return ", ".join(f"{s}: {n}" for s, n in per.items())
+
+
+def _perception(s: Any) -> str:
+    p = getattr(s, "perception", "default")
+    return "ground truth" if p is None else f"`{p}`"
+
+
+def header_lines(result: Any, command: str, elapsed: float = 0.0, resumed: int = 0) -> list[str]:
+    """The protocol: command, suites (split, instances/episodes), seeds, perception,
+    ball_known, time limit, episode count and wall time."""
+    s = result.settings
+    split = getattr(s, "split", None)
+    ball_known = getattr(s, "ball_known", None)
+    base = getattr(s, "base_seed", 0)
+    n_eps = len(result.records)
+    failed = sum(1 for r in result.records if r["status"] != "ok")
+    lines = ["# Evaluation results", "", "Generated by:", "", "```", command, "```", ""]
+    lines += [
+        "Task GoToBall, one controlled robot (`blue_0`). Controllers: "
+        + ", ".join(f"`{c}`" for c in result.controllers)
+        + ".",
+        "",
+    ]
+    for suite, names in _suites(result).items():
+        recs = [r for r in result.records if suite_of(r) == suite]
+        n = _counts(recs, names)
+        if suite == "generalisation":
+            lines.append(
+                f"- Suite `generalisation`: {len(names)} families ({', '.join(names)}), {n} "
+                f"instances per family from split `{split or 'validation'}` (`test` is for "
+                "reporting only: nothing is tuned or selected on it). Instance i of a family is "
+                "`make_instance(family, split, i)`, drawn from the split's own seed stream "
+                "(independent of the base seed): the same scene for every controller."
             )
-        ax.set_xticks(x, scens, rotation=20, ha="right")
-        ax.set_ylabel(label)
-        ax.legend(fontsize=7, ncols=min(4, len(ctrls)))
-        ax.grid(axis="y", alpha=0.3)
-        fig.tight_layout()
-        p = out / f"{prefix}_{metric}.png"
-        fig.savefig(p, dpi=110)
-        plt.close(fig)
-        paths.append(p)
-    ncol = min(3, len(scens))
-    nrow = math.ceil(len(scens) / ncol)
-    fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.2 * nrow), squeeze=False)
-    for ax, s in zip(axes.flat, scens, strict=False):
-        for c in ctrls:
-            recs = [r for r in result.records if r["controller"] == c and r["scenario"] == s]
-            v = _values(recs)
-            if v["time_to_ball"].size:
-                t, sf = km_curve(v["time_to_ball"], v["reached"])
-                ax.step(t, 1.0 - sf, where="post", label=c)
-        ax.set_title(s, fontsize=9)
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel("P(reached ball)")
-        ax.grid(alpha=0.3)
-    for ax in list(axes.flat)[len(scens) :]:
-        ax.axis("off")
-    axes.flat[0].legend(fontsize=7)
-    fig.tight_layout()
-    p = out / f"{prefix}_time_to_ball_km.png"
-    fig.savefig(p, dpi=110)
-    plt.close(fig)
-    paths.append(p)
-    return paths
+        else:
+            lines.append(
+                f"- Suite `{suite}`: {len(names)} scenes ({', '.join(names)}), {n} "
+                "episodes per scene."
+            )
+    lines += [
+        f"- Seeds: base seed {base}. Episode e of scenario s resets the env with "
+        "`SeedSequence([base_seed, crc32(s), e])` (generalisation: split words appended) and "
+        "each controller with its own stream (`crc32(label)` appended): the same env seed for "
+        "every controller (paired), whatever the worker count or backend.",
+        f"- Perception {_perception(s)}; ball_known "
+        f"{'not recorded' if ball_known is None else f'`{bool(ball_known)}`'}; time limit "
+        f"{getattr(s, 'time_limit', None) or 'per scenario'}.",
+        f"- {n_eps} episodes ({failed} failed){_timing(elapsed, resumed)}.",
+        "",
+        "Values are means with 95% bootstrap CIs in brackets. Times are Kaplan–Meier medians "
+        "with right-censoring (`>T`: fewer than half the episodes got there): `t_ball` time "
+        "to ball (censored at the time limit), `t_sight` time until the perception first "
+        "reported the ball (censored at the time limit; 0 under ground truth), `t_appr` "
+        "first sight to contact over the episodes in which the ball was seen (censored at "
+        "the time left after first sight). `ALL` pools a controller's episodes over its "
+        "suite's scenarios.",
+        "",
+    ]
+    return lines
+
+
+def _aggregates(result: Any, aggregates: Sequence[dict[str, Any]] | None) -> Any:
+    if aggregates is not None:
+        return {a["suite"]: a for a in aggregates}
+    from agents.evaluation.aggregate import suite_aggregates
+
+    try:
+        return {a["suite"]: a for a in suite_aggregates(result)}
+    except ImportError as exc:
+        return str(exc)
 
 
 def write_markdown(
@@ -170,34 +198,50 @@ def write_markdown(
     elapsed: float = 0.0,
     resumed: int = 0,
     appendix: str = "",
+    aggregates: Sequence[dict[str, Any]] | None = None,
 ) -> Path:
-    """A results page: the command, settings, the table and the plots (paths relative to it),
-    then ``appendix`` (markdown written by people: the reading of the numbers)."""
+    """A results page: the protocol header, then per suite its table, its aggregates
+    (``aggregates`` from :func:`agents.evaluation.aggregate.suite_aggregates`, computed here
+    when None; a note when rliable is missing) and its Pareto/IQM plots (the ``plots`` named
+    ``*_pareto_<suite>``/``*_iqm_<suite>``), then the other plots and ``appendix`` (markdown
+    written by people: the reading of the numbers). Plot paths are written relative to it."""
+    from agents.evaluation.aggregate import aggregate_markdown
+
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
-    s = result.settings
-    n_eps = len(result.records)
-    failed = sum(1 for r in result.records if r["status"] != "ok")
-    lines = [
-        "# Evaluation results",
-        "",
-        "Generated by:",
-        "",
-        "```",
-        command,
-        "```",
-        "",
-        f"Task GoToBall, one controlled robot (`blue_0`); perception `{s.perception}`; base seed "
-        f"{s.base_seed}; time limit {s.time_limit or 'per scenario'}; {n_eps} episodes "
-        f"({failed} failed){_timing(elapsed, resumed)}.",
-        "Every controller runs on the same scenario instances (paired seeds). Values are means "
-        "with 95% bootstrap CIs in brackets; time to ball is the Kaplan–Meier median with "
-        "timeouts right-censored (`>T`: fewer than half the episodes reached the ball). "
-        "`ALL` pools a controller's episodes over the scenarios.",
-        "",
-        markdown_table(result.summary),
-        "",
-    ]
+    lines = header_lines(result, command, elapsed, resumed)
+    aggs = _aggregates(result, aggregates)
+    placed: set[Path] = set()
+
+    def image(q: Path) -> list[str]:
+        placed.add(q)
+        return [f"![{Path(q).stem}]({os.path.relpath(q, p.parent)})", ""]
+
+    for suite in _suites(result):
+        rows = [r for r in result.summary if r.get("suite", DEFAULT_SUITE) == suite]
+        title = SUITE_TITLES.get(suite, suite)
+        if suite == "generalisation":
+            title += f" (split `{getattr(result.settings, 'split', 'validation')}`)"
+        lines += [f"## {title}", "", markdown_table(rows), ""]
+        lines += ["### Aggregates over tasks (IQM, probability of improvement)", ""]
+        if isinstance(aggs, str):
+            lines += [f"Not computed: {aggs}", ""]
+        elif suite in aggs:
+            lines += [aggregate_markdown(aggs[suite]), ""]
+        for q in plots:
+            if Path(q).stem.endswith(f"_iqm_{suite}"):
+                lines += image(q)
+        pareto = [q for q in plots if Path(q).stem.endswith(f"_pareto_{suite}")]
+        if pareto:
+            lines += [
+                "### Time to ball vs collisions (Pareto)",
+                "",
+                "KM median time to ball against collisions per episode, 95% CI whiskers; "
+                "lower-left is better, filled points are on the Pareto front.",
+                "",
+            ]
+            for q in pareto:
+                lines += image(q)
     errors = sorted(
         {
             (r["controller"], r["scenario"], r["error"])
@@ -209,9 +253,11 @@ def write_markdown(
         lines += ["Failed episodes (controller, scenario, error):", ""]
         lines += [f"- {c}, {sc}: `{e}`" for c, sc, e in errors[:20]]
         lines.append("")
-    for q in plots:
-        rel = os.path.relpath(q, p.parent)
-        lines += [f"![{Path(q).stem}]({rel})", ""]
+    rest = [q for q in plots if q not in placed]
+    if rest:
+        lines += ["## Plots", ""]
+        for q in rest:
+            lines += image(q)
     if appendix:
         lines += [appendix.rstrip(), ""]
     p.write_text("\n".join(lines), encoding="utf-8")

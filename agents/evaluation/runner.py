@@ -1,25 +1,42 @@
 """``evaluate(controllers, scenarios, seeds, ...)``: every controller on the same scenario
-instances (paired seeds), records appended as episodes finish, summary per controller x scenario.
+instances (paired seeds), records appended as episodes finish, summary per suite x controller x
+scenario. ``scenarios`` may mix library scenarios, generalisation families (episode ``e`` is the
+family's instance ``e`` of ``split``) and scenarios of ``scenario_files``.
 """
 
 from __future__ import annotations
 
-import fnmatch
 import sys
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from agents.evaluation.backends import run_tasks
+from agents.evaluation.backends import BACKENDS, run_tasks
+from agents.evaluation.checks import (
+    check_controllers,
+    check_seed,
+    check_time_limit,
+    check_workers,
+    record_matcher,
+    safe_name,
+)
 from agents.evaluation.episode import ControllerSpec, EpisodeTask, RunSettings
 from agents.evaluation.records import RecordWriter
+from agents.evaluation.suites import (
+    GENERALISATION,
+    ScenarioSource,
+    check_perception,
+    check_split,
+    expand_scenario_files,
+)
 from agents.evaluation.summary import summarize
 
 
 @dataclass
 class EvaluationResult:
-    """Records (sorted by controller, scenario, episode) and the summary rows."""
+    """Records (sorted by controller, scenario, episode) and the summary rows (each with its
+    ``suite``); ``suites`` maps each suite run to its scenario/family names in run order."""
 
     records: list[dict[str, Any]]
     summary: list[dict[str, Any]]
@@ -27,61 +44,42 @@ class EvaluationResult:
     scenarios: list[str]
     settings: RunSettings
     resumed: int = 0  # episodes taken from the records file instead of being run
+    suites: dict[str, list[str]] = field(default_factory=dict)
 
 
-def _episodes(seeds: int | Iterable[int]) -> list[int]:
+def _episodes(seeds: int | Iterable[int], what: str = "seeds") -> list[int]:
     if isinstance(seeds, bool):
-        raise ValueError(f"seeds must be an episode count or episode indices, got {seeds!r}")
+        raise ValueError(f"{what} must be an episode count or episode indices, got {seeds!r}")
     if isinstance(seeds, int):
         if seeds < 1:
-            raise ValueError(f"seeds (episodes per scenario) must be >= 1, got {seeds}")
+            raise ValueError(f"{what} (episodes per scenario) must be >= 1, got {seeds}")
         return list(range(seeds))
     eps = [int(s) for s in seeds]
     if not eps or any(e < 0 for e in eps) or len(set(eps)) != len(eps):
-        raise ValueError(f"seeds must be distinct episode indices >= 0, got {eps}")
+        raise ValueError(f"{what} must be distinct episode indices >= 0, got {eps}")
     return eps
 
 
-def validate_names(controllers: Sequence[ControllerSpec], scenarios: Sequence[str]) -> None:
-    """ValueError naming the valid choices for an unknown controller or scenario."""
-    import agents
-    from soccer_env.scenarios import available_scenarios, get_scenario
-
-    valid = agents.available()
-    for spec in controllers:
-        if not spec.name.startswith("sb3:") and spec.name not in valid:
-            agents.make(spec.name)  # raises the registry's error, listing valid names
-        if spec.name.startswith("sb3:"):
-            agents.make(spec.name, **dict(spec.kwargs))  # fails early on a bad model path
-    for s in scenarios:
-        get_scenario(s)  # raises, listing the available scenarios
-    labels = [c.label for c in controllers]
-    if len(set(labels)) != len(labels):
-        raise ValueError(f"controller labels must be distinct, got {labels}")
+def validate_names(
+    controllers: Sequence[ControllerSpec],
+    scenarios: Sequence[str],
+    source: ScenarioSource | None = None,
+) -> None:
+    """ValueError naming the valid choices for an unknown controller, controller keyword or
+    scenario (every controller is built once here, before any episode runs)."""
+    source = source or ScenarioSource("validation")
+    check_controllers(controllers)
+    source.check(scenarios)
     if len(set(scenarios)) != len(scenarios):
-        raise ValueError(
-            f"scenarios must be distinct, got {list(scenarios)}; available: {available_scenarios()}"
-        )
+        raise ValueError(f"scenarios must be distinct, got {list(scenarios)}")
 
 
-def _record_matcher(patterns: Sequence[str]) -> Callable[[EpisodeTask], bool]:
-    """``CONTROLLER:SCENARIO:EPISODE`` glob patterns (``*`` anywhere)."""
-    parsed = []
-    for p in patterns:
-        parts = p.split(":")
-        if len(parts) != 3:
-            raise ValueError(f"record pattern must be CONTROLLER:SCENARIO:EPISODE, got {p!r}")
-        parsed.append(parts)
-
-    def match(t: EpisodeTask) -> bool:
-        return any(
-            fnmatch.fnmatchcase(t.controller.label, c)
-            and fnmatch.fnmatchcase(t.scenario, s)
-            and fnmatch.fnmatchcase(str(t.episode), e)
-            for c, s, e in parsed
-        )
-
-    return match
+def _video_path(task: EpisodeTask, video_dir: str | Path, split: str, fmt: str) -> Path:
+    scenario = task.scenario
+    if task.suite == GENERALISATION:
+        scenario = f"{scenario}-{split}"
+    name = f"{safe_name(task.controller.label)}_{safe_name(scenario)}_{task.episode}.{fmt}"
+    return Path(video_dir) / name
 
 
 def evaluate(
@@ -89,6 +87,10 @@ def evaluate(
     scenarios: Sequence[str],
     seeds: int | Iterable[int],
     *,
+    instances: int | Iterable[int] | None = None,
+    split: str = "validation",
+    ball_known: bool = False,
+    scenario_files: Sequence[str | Path] = (),
     base_seed: int = 0,
     perception: Any = "default",
     time_limit: float | None = None,
@@ -99,6 +101,7 @@ def evaluate(
     ray_address: str | None = None,
     records_path: str | Path | None = None,
     resume: bool = False,
+    overwrite: bool = False,
     record: Sequence[str] = (),
     video_dir: str | Path = "videos",
     video_format: str = "gif",
@@ -109,48 +112,81 @@ def evaluate(
     ``(base_seed, s, e)`` for every controller (paired), so per-episode differences between
     controllers are differences of behaviour, not of luck.
 
+    :param scenarios: library scenario names, generalisation family names
+        (:func:`soccer_env.scenarios.families.family_names`) and names of scenarios in
+        ``scenario_files``; each record's ``suite`` says which.
+    :param instances: the instances of every family (count or indices; default ``seeds``),
+        drawn from ``split``; the env seed of a family episode depends on the split too.
+    :param ball_known: report the ball's true position (``ball_known`` merged into the env's and
+        the scenarios' perception configs; no change under ground truth).
+    :param scenario_files: TOML files or folders of them (suite ``files``; their scenarios not
+        named in ``scenarios`` are appended to it), loaded from these paths in every worker.
     :param controllers: registry names, ``(name, kwargs)``, ``(label, name, kwargs)`` tuples or
         :class:`ControllerSpec`.
     :param records_path: JSONL file the records are appended to as episodes finish; with
-        ``resume`` the episodes already in it are not run again.
-    :param record: ``CONTROLLER:SCENARIO:EPISODE`` glob patterns of episodes to film into
-        ``video_dir`` (``video_format`` ``"gif"`` or ``"mp4"``).
+        ``resume`` the episodes already in it (status ``ok``) are not run again; ``overwrite``
+        starts it afresh (only after every check passed).
+    :param record: ``CONTROLLER:SCENARIO:EPISODE`` glob patterns (split from the right) of
+        episodes to film into ``video_dir`` (``video_format`` ``"gif"`` or ``"mp4"``).
     :param imports: modules imported in every worker first (register custom controllers there).
-    :raises ValueError: unknown controller/scenario names (listing the valid ones), bad options.
+    :raises ValueError: unknown controller/scenario names or controller keywords (listing the
+        valid ones), bad options.
     """
     specs = [ControllerSpec.parse(c) for c in controllers]
     scenarios = list(scenarios)
-    if not specs or not scenarios:
+    if not specs or not (scenarios or scenario_files):
         raise ValueError("controllers and scenarios must not be empty")
     if video_format not in ("gif", "mp4"):
         raise ValueError(f"video_format must be 'gif' or 'mp4', got {video_format!r}")
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+    workers = check_workers(workers)
     episodes = _episodes(seeds)
+    family_eps = episodes if instances is None else _episodes(instances, "instances")
+    check_perception(perception, bool(ball_known))
     settings = RunSettings(
-        base_seed=int(base_seed),
+        base_seed=check_seed(base_seed),
         perception=perception,
-        time_limit=None if time_limit is None else float(time_limit),
+        time_limit=check_time_limit(time_limit),
         env_kwargs=tuple(sorted((env_kwargs or {}).items())),
         imports=tuple(imports),
+        split=check_split(split),
+        ball_known=bool(ball_known),
+        scenario_files=expand_scenario_files(scenario_files),
     )
     for module in settings.imports:
         __import__(module)
-    validate_names(specs, scenarios)
-    to_film = _record_matcher(record)
+    source = ScenarioSource(settings.split, settings.scenario_files)
+    scenarios += [name for name in source.files if name not in scenarios]
+    validate_names(specs, scenarios, source)
+    suite_of = {s: source.suite_of(s) for s in scenarios}
+    suites = {
+        suite: [s for s in scenarios if suite_of[s] == suite]
+        for suite in dict.fromkeys(suite_of.values())
+    }
+    to_film = record_matcher(record)
     tasks = []
     for spec in specs:
         for s in scenarios:
-            for e in episodes:
-                t = EpisodeTask(spec, s, e)
+            for e in family_eps if suite_of[s] == GENERALISATION else episodes:
+                t = EpisodeTask(spec, s, e, suite=suite_of[s])
                 if record and to_film(t):
-                    path = Path(video_dir) / f"{spec.label}_{s}_{e}.{video_format}"
-                    t = EpisodeTask(spec, s, e, str(path))
+                    path = _video_path(t, video_dir, settings.split, video_format)
+                    t = EpisodeTask(spec, s, e, str(path), suite=suite_of[s])
                 tasks.append(t)
     writer = None
     done: dict[tuple[str, str, int], dict[str, Any]] = {}
     if records_path is not None:
-        writer = RecordWriter(records_path, settings.as_dict(), resume=resume)
-        for r in writer.existing:
-            done[(r["controller"], r["scenario"], int(r["episode"]))] = r
+        writer = RecordWriter(
+            records_path,
+            settings.as_dict(),
+            resume=resume,
+            overwrite=overwrite,
+            controllers={c.label: {"name": c.name, "kwargs": dict(c.kwargs)} for c in specs},
+        )
+        for r in writer.existing:  # file order: a later ok record supersedes an earlier one
+            if r["status"] == "ok":
+                done[(r["controller"], r["scenario"], int(r["episode"]))] = r
     wanted = {t.key for t in tasks}
     todo = [t for t in tasks if t.key not in done]
     results = [r for k, r in done.items() if k in wanted]
@@ -170,9 +206,12 @@ def evaluate(
             writer.close()
     results.sort(key=lambda r: (r["controller"], r["scenario"], r["episode"]))
     labels = [s.label for s in specs]
-    summary = summarize(results, labels, scenarios)
+    summary = []
+    for suite, names in suites.items():
+        mine = [r for r in results if r["scenario"] in names]
+        summary += [{**row, "suite": suite} for row in summarize(mine, labels, names)]
     resumed = len(tasks) - len(todo)
-    return EvaluationResult(results, summary, labels, scenarios, settings, resumed)
+    return EvaluationResult(results, summary, labels, scenarios, settings, resumed, suites)
 
 
 def _progress(total: int, initial: int, enabled: bool | None) -> Callable[[Any], None]:

@@ -1,7 +1,8 @@
 """Summary statistics with 95% bootstrap confidence intervals (``scipy.stats.bootstrap``).
 
-Time-to-ball is right-censored: an episode that times out only says "more than T". Its median is
-the Kaplan–Meier median (``scipy.stats.CensoredData`` + ``scipy.stats.ecdf``): the first time the
+Time-to-ball (like time to first sight and approach time) is right-censored: an episode that
+times out only says "more than T". Its median is the Kaplan–Meier median (:func:`km_survival`,
+the arithmetic of ``scipy.stats.ecdf`` on ``scipy.stats.CensoredData``): the first time the
 survival function drops to 0.5 or below; infinite when fewer than half the episodes reached the
 ball. Its CI bootstraps that estimator over episodes (percentile method; BCa needs a finite
 jackknife, which a median that may be infinite does not give).
@@ -75,6 +76,22 @@ def mean_ci(values: np.ndarray | list[float], seed: int = SEED) -> Estimate:
     return Estimate(m, lo, hi, n)
 
 
+def km_survival(times: np.ndarray, reached: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The Kaplan–Meier product-limit survival function at the distinct times: ``(t, S(t))``
+    with S = prod over t_i <= t of (n_i - d_i) / n_i (n_i at risk, d_i events at t_i). The same
+    floating-point arithmetic as ``scipy.stats.ecdf(CensoredData(...)).sf`` (which, without
+    censoring, computes 1 - cumulative share instead of the product), without its per-call
+    overhead: the bootstrap evaluates it a thousand times per cell."""
+    t = np.asarray(times, dtype=float)
+    e = np.asarray(reached).astype(bool)
+    u, inverse, counts = np.unique(t, return_inverse=True, return_counts=True)
+    if e.all():
+        return u, 1 - np.cumsum(counts) / t.size
+    at_risk = t.size - np.searchsorted(np.sort(t), u, side="left")
+    events = np.bincount(inverse.ravel(), weights=e.ravel(), minlength=u.size).astype(int)
+    return u, np.cumprod((at_risk - events) / at_risk)
+
+
 def km_median(times: np.ndarray, reached: np.ndarray) -> float:
     """Kaplan–Meier median of right-censored times: ``times`` (n,) [s] are the event times where
     ``reached`` is true and the censoring times (time limits) elsewhere. ``inf`` when the
@@ -85,10 +102,9 @@ def km_median(times: np.ndarray, reached: np.ndarray) -> float:
         return math.nan
     if not e.any():
         return math.inf
-    data = stats.CensoredData(uncensored=t[e], right=t[~e])
-    sf = stats.ecdf(data).sf
-    below = np.flatnonzero(sf.probabilities <= 0.5)
-    return float(sf.quantiles[below[0]]) if below.size else math.inf
+    u, sf = km_survival(t, e)
+    below = np.flatnonzero(sf <= 0.5)
+    return float(u[below[0]]) if below.size else math.inf
 
 
 def km_median_ci(times: np.ndarray, reached: np.ndarray, seed: int = SEED) -> Estimate:

@@ -1,5 +1,15 @@
-"""Summary per controller x scenario: collisions (total and by type), success rate, time-to-ball
-(KM median, timeouts censored), path length, minimum clearance; each with a 95% bootstrap CI."""
+"""Summary per suite x controller x scenario: collisions (total and by type), success rate,
+time-to-ball (KM median, timeouts censored), time to first sight of the ball and approach time
+(first sight to contact; both KM medians), path length, minimum clearance; each with a 95%
+bootstrap CI.
+
+``time_to_first_sight`` is censored at the time limit when the ball was never seen.
+``approach_time`` = time_to_ball - time_to_first_sight over the episodes in which the ball was
+seen, censored at time_limit - time_to_first_sight when the ball was not reached (clipped at 0
+when contact came before the perception first reported the ball). Records written before these
+metrics existed lack ``time_to_first_sight``: they are left out of both (``n`` says how many
+episodes each estimate rests on). Records without a ``"suite"`` belong to ``"library"``.
+"""
 
 from __future__ import annotations
 
@@ -18,15 +28,33 @@ METRICS = (
     "collisions_wall",
     "success",
     "time_to_ball",
+    "time_to_first_sight",
+    "approach_time",
     "path_length",
     "min_clearance",
 )
+#: Right-censored metrics: (times key, event-flag key) in :func:`_values`.
+KM_METRICS = {
+    "time_to_ball": ("time_to_ball", "reached"),
+    "time_to_first_sight": ("time_to_first_sight", "seen"),
+    "approach_time": ("approach_time", "approach_reached"),
+}
 ALL = "ALL"
+DEFAULT_SUITE = "library"
+
+
+def suite_of(record: dict[str, Any]) -> str:
+    """The record's suite (``"library"`` for records written before suites existed)."""
+    return str(record.get("suite") or DEFAULT_SUITE)
 
 
 def _values(records: Sequence[dict[str, Any]]) -> dict[str, np.ndarray]:
+    """Per-episode arrays of the ``ok`` records. ``time_to_first_sight``/``seen`` cover the
+    records that have the metric; ``approach_time``/``approach_reached`` those where the ball
+    was seen, so their lengths may differ from the others'."""
     ok = [r for r in records if r.get("status") == "ok" and r.get("metrics")]
-    out: dict[str, list[float]] = {k: [] for k in (*METRICS, "time_limit", "reached")}
+    keys = (*METRICS, "time_limit", "reached", "seen", "approach_reached")
+    out: dict[str, list[float]] = {k: [] for k in keys}
     for r in ok:
         m = r["metrics"]
         by = m.get("collisions_by_type", {})
@@ -36,11 +64,21 @@ def _values(records: Sequence[dict[str, Any]]) -> dict[str, np.ndarray]:
         out["success"].append(1.0 if m["success"] else 0.0)
         t = m.get("time_to_ball")
         limit = float(r.get("time_limit") or math.nan)
+        out["time_limit"].append(limit)
         out["reached"].append(0.0 if t is None else 1.0)
         out["time_to_ball"].append(limit if t is None else float(t))
         out["path_length"].append(float(m["path_length"]))
         c = m.get("min_clearance")
         out["min_clearance"].append(math.nan if c is None else float(c))
+        if "time_to_first_sight" not in m:
+            continue  # an old record: no sight metrics
+        sight = m["time_to_first_sight"]
+        out["seen"].append(0.0 if sight is None else 1.0)
+        out["time_to_first_sight"].append(limit if sight is None else float(sight))
+        if sight is not None:
+            end = limit if t is None else float(t)
+            out["approach_time"].append(max(0.0, end - float(sight)))
+            out["approach_reached"].append(0.0 if t is None else 1.0)
     return {k: np.asarray(v, dtype=float) for k, v in out.items()}
 
 
@@ -52,11 +90,11 @@ def summarize_cell(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "failed": sum(1 for r in records if r.get("status") != "ok"),
     }
     for k in METRICS:
-        if k == "time_to_ball":
-            est = km_median_ci(v["time_to_ball"], v["reached"])
+        if k in KM_METRICS:
+            times, events = KM_METRICS[k]
+            row[k] = km_median_ci(v[times], v[events])
         else:
-            est = mean_ci(v[k])
-        row[k] = est
+            row[k] = mean_ci(v[k])
     return row
 
 
@@ -66,23 +104,37 @@ def summarize(
     scenarios: Sequence[str] | None = None,
     *,
     pooled: bool = True,
+    suites: Sequence[str] | None = None,
 ) -> list[dict[str, Any]]:
-    """Rows ``{"controller", "scenario", "episodes", "failed", <metric>: Estimate}`` in the given
-    orders (default: first appearance), with an ``ALL`` scenario row per controller pooling its
-    episodes when ``pooled`` and there is more than one scenario. Depends only on the set of
-    records, not their order."""
-    recs = sorted(records, key=lambda r: (r["controller"], r["scenario"], r["episode"]))
+    """Rows ``{"suite", "controller", "scenario", "episodes", "failed", <metric>: Estimate}``,
+    suite-major, then in the given controller and scenario orders (default: first appearance),
+    with an ``ALL`` scenario row per suite and controller pooling its episodes when ``pooled``
+    and the suite has more than one scenario. ``scenarios`` filters (pass every suite's names);
+    ``suites`` orders and filters the suites. Depends only on the set of records, not their
+    order."""
+    recs = sorted(
+        records, key=lambda r: (suite_of(r), r["controller"], r["scenario"], r["episode"])
+    )
     ctrls = list(controllers) if controllers else list(dict.fromkeys(r["controller"] for r in recs))
     scens = list(scenarios) if scenarios else list(dict.fromkeys(r["scenario"] for r in recs))
+    present = list(dict.fromkeys(suite_of(r) for r in records))
+    order = [s for s in suites if s in present] if suites else present
     rows = []
-    for c in ctrls:
-        mine = [r for r in recs if r["controller"] == c and r["scenario"] in scens]
-        for s in scens:
-            cell = [r for r in mine if r["scenario"] == s]
-            if cell:
-                rows.append({"controller": c, "scenario": s, **summarize_cell(cell)})
-        if pooled and len(scens) > 1 and mine:
-            rows.append({"controller": c, "scenario": ALL, **summarize_cell(mine)})
+    for suite in order:
+        in_suite = [r for r in recs if suite_of(r) == suite and r["scenario"] in scens]
+        suite_scens = [s for s in scens if any(r["scenario"] == s for r in in_suite)]
+        for c in ctrls:
+            mine = [r for r in in_suite if r["controller"] == c]
+            for s in suite_scens:
+                cell = [r for r in mine if r["scenario"] == s]
+                if cell:
+                    rows.append(
+                        {"suite": suite, "controller": c, "scenario": s} | summarize_cell(cell)
+                    )
+            if pooled and len(suite_scens) > 1 and mine:
+                rows.append(
+                    {"suite": suite, "controller": c, "scenario": ALL} | summarize_cell(mine)
+                )
     return rows
 
 

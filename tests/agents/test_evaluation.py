@@ -210,10 +210,15 @@ def test_cli_writes_records_table_markdown_and_plots(tmp_path, capsys):
     pngs = sorted(p.name for p in (tmp_path / "results_plots").glob("*.png"))
     assert pngs == [
         "eval_collisions.png",
+        "eval_iqm_library.png",
+        "eval_pareto_library.png",
         "eval_success.png",
         "eval_time_to_ball.png",
         "eval_time_to_ball_km.png",
     ]
+    aggs = json.loads((tmp_path / "results_plots" / "aggregates.json").read_text())
+    assert aggs[0]["suite"] == "library" and "straight_chaser" in aggs[0]["iqm"]["time_score"]
+    assert "## " in text and "P(X > Y)" in text  # the aggregate section made it into the report
     assert (tmp_path / "v" / "random_gotoball_default_0.gif").stat().st_size > 1000
     assert json.loads((tmp_path / "s.json").read_text())[0]["controller"] == "straight_chaser"
     assert main(["--controllers", "nope", "--no-progress"]) == 2
