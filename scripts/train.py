@@ -1,6 +1,6 @@
-"""Train an SB3 agent on soccer_env (PPO by default, or SAC); see ``docs/rl.md``.
+"""Train an SB3 agent on soccer_env (PPO by default, SAC or RecurrentPPO); see ``docs/rl.md``.
 
-Usage: ``python -m scripts.train [--algo ppo|sac] [--total-timesteps N] [--n-envs N] ...``
+Usage: ``python -m scripts.train [--algo ppo|sac|recurrent_ppo] [--total-timesteps N] ...``
 (``--help`` lists every option; ``--config FILE.json`` loads values, the CLI overrides them;
 ``--resume`` continues from the last checkpoint in ``--log-dir``; ``--export-best`` copies the
 best evaluation's model into ``--out-dir`` at the end).

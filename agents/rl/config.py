@@ -16,7 +16,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-ALGOS = ("ppo", "sac")
+#: recurrent_ppo is sb3-contrib's RecurrentPPO ("MlpLstmPolicy"); it shares the ppo fields
+ALGOS = ("ppo", "sac", "recurrent_ppo")
 ENV_IDS = ("soccer_env/GoToBall-v0", "soccer_env/Match-v0")
 VEC_ENVS = ("dummy", "subproc")
 TIERS = ("easy", "medium", "hard")
@@ -33,7 +34,7 @@ def _f(default: Any, help: str) -> Any:
 class TrainConfig:
     """How to train one SB3 agent on a soccer_env task."""
 
-    algo: str = _f("ppo", "algorithm: ppo | sac")
+    algo: str = _f("ppo", "algorithm: ppo | sac | recurrent_ppo (PPO with an LSTM policy)")
     env_id: str = _f("soccer_env/GoToBall-v0", "Gymnasium id: soccer_env/GoToBall-v0 | Match-v0")
     scenario: str = _f(
         "rl_mix",
@@ -53,16 +54,19 @@ class TrainConfig:
     vec_env: str = _f("dummy", "dummy (one process) | subproc (one process per env)")
     seed: int = _f(0, "seed of the model, the training envs (seed + rank) and the eval seeds")
     norm_obs: bool = _f(True, "normalise observations with running statistics (VecNormalize)")
-    norm_reward: bool = _f(False, "normalise rewards by a running return std (PPO only)")
+    norm_reward: bool = _f(False, "normalise rewards by a running return std (ppo, recurrent_ppo)")
+    frame_stack: int = _f(1, "policy input: the last k observations (VecFrameStack; 1: none)")
     learning_rate: float = _f(3e-4, "optimiser step size")
     gamma: float = _f(0.99, "discount factor per control step (0.05 s)")
     net_arch: tuple[int, ...] = _f((128, 128), "hidden layer widths of actor and critic")
-    n_steps: int = _f(256, "ppo: rollout length per env before an update")
-    batch_size: int = _f(256, "minibatch size (ppo and sac)")
-    n_epochs: int = _f(10, "ppo: passes over each rollout")
-    gae_lambda: float = _f(0.95, "ppo: GAE lambda")
-    clip_range: float = _f(0.2, "ppo: policy ratio clip")
-    ent_coef: float = _f(0.0, "ppo: entropy bonus weight (sac tunes its own: 'auto')")
+    n_steps: int = _f(256, "ppo, recurrent_ppo: rollout length per env before an update")
+    batch_size: int = _f(256, "minibatch size (ppo, recurrent_ppo, sac)")
+    n_epochs: int = _f(10, "ppo, recurrent_ppo: passes over each rollout")
+    gae_lambda: float = _f(0.95, "ppo, recurrent_ppo: GAE lambda")
+    clip_range: float = _f(0.2, "ppo, recurrent_ppo: policy ratio clip")
+    ent_coef: float = _f(0.0, "ppo, recurrent_ppo: entropy bonus (sac tunes its own: 'auto')")
+    lstm_hidden_size: int = _f(64, "recurrent_ppo: hidden units of each LSTM layer")
+    n_lstm_layers: int = _f(1, "recurrent_ppo: stacked LSTM layers (actor and critic each)")
     buffer_size: int = _f(200_000, "sac: replay buffer transitions")
     learning_starts: int = _f(5_000, "sac: random-action steps before the first update")
     train_freq: int = _f(1, "sac: env steps (per env) between updates")
@@ -103,6 +107,9 @@ class TrainConfig:
             ("checkpoint_freq", 0),
             ("n_agents", 1),
             ("n_obs_bodies", 0),
+            ("frame_stack", 1),
+            ("lstm_hidden_size", 1),
+            ("n_lstm_layers", 1),
         ):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < lo:

@@ -29,7 +29,13 @@ from typing import Any
 import gymnasium
 import numpy as np
 from stable_baselines3.common.monitor import Monitor
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
+from stable_baselines3.common.vec_env import (
+    DummyVecEnv,
+    SubprocVecEnv,
+    VecEnv,
+    VecFrameStack,
+    VecNormalize,
+)
 
 import soccer_env  # noqa: F401  (registers the Gymnasium ids)
 from agents.rl.config import TrainConfig
@@ -260,6 +266,12 @@ def make_vec_env(cfg: TrainConfig, *, eval_env: bool = False) -> VecEnv:
     Training copies are seeded ``seed + rank``; the eval env (one copy in-process, so its
     episodes are replayable) from ``eval_seed``. The eval normaliser does not update its
     statistics; SB3's EvalCallback copies them from the training env before each evaluation.
+
+    With ``cfg.frame_stack = k > 1`` the policy sees the last k observations (SB3's
+    :class:`VecFrameStack`: oldest first, newest last, the older slots zero at an episode start).
+    For ppo and recurrent_ppo the stack goes on top of the normaliser, so it stacks *normalised*
+    frames, each with the one-frame statistics (``vecnormalize.pkl`` keeps one frame's shape).
+    For sac it goes below, see :func:`stacks_raw_frames`.
     """
     if cfg.multiagent:
         from agents.rl.multiagent import make_shared_vec_env
@@ -275,17 +287,35 @@ def make_vec_env(cfg: TrainConfig, *, eval_env: bool = False) -> VecEnv:
             venv = DummyVecEnv(fns)
     # The eval env is wrapped whenever the training env is: EvalCallback syncs the two wrapper
     # stacks level by level.
+    raw_stack = cfg.frame_stack > 1 and stacks_raw_frames(cfg.algo)
+    if raw_stack:
+        venv = VecFrameStack(venv, n_stack=cfg.frame_stack)
     if cfg.norm_obs or cfg.norm_reward:
         venv = VecNormalize(
             venv,
             training=not eval_env,
             norm_obs=cfg.norm_obs,
-            norm_reward=cfg.norm_reward and not eval_env and cfg.algo == "ppo",
+            norm_reward=cfg.norm_reward and not eval_env and cfg.algo in ("ppo", "recurrent_ppo"),
             clip_obs=10.0,
             gamma=cfg.gamma,
         )
+    if cfg.frame_stack > 1 and not raw_stack:  # the eval env gets the same wrapper stack
+        venv = VecFrameStack(venv, n_stack=cfg.frame_stack)
     venv.seed(cfg.eval_seed if eval_env else cfg.seed)
     return venv
+
+
+def stacks_raw_frames(algo: str) -> bool:
+    """Whether frame stacking sits *below* VecNormalize for ``algo`` (stacked raw frames,
+    normalised with statistics of the stacked shape, k x one frame's) rather than above it.
+
+    True for sac: SB3's off-policy algorithms put VecNormalize's *original* observations in the
+    replay buffer (renormalised at sampling), and those must have the policy's input shape;
+    with the stack above the normaliser they are single frames and the first transition fails
+    to store (SB3 issue #693, whose suggested fix is this order). The zero padding of an
+    episode start is then zero before normalisation. ppo / recurrent_ppo stack normalised frames.
+    """
+    return algo == "sac"
 
 
 # -- observation-layout signature --------------------------------------------------------------
@@ -355,4 +385,5 @@ __all__ = [
     "observation_signature",
     "preset_scenarios",
     "signature_mismatch",
+    "stacks_raw_frames",
 ]

@@ -3,6 +3,12 @@
 ``load_sb3_controller(path)`` takes a model folder written by :func:`agents.rl.train.train`
 (``model.zip``, ``vecnormalize.pkl``, ``config.json``) or a ``model.zip`` path, and returns a
 controller that normalises observations with the saved statistics and acts deterministically.
+Models with memory are run as in training: a frame-stacked model (``train.frame_stack = k`` in
+``config.json``) gets the last k observations, built as SB3's ``VecFrameStack`` does in
+training (normalised frames stacked; for SAC raw frames stacked, then normalised, see
+:func:`agents.rl.envs.stacks_raw_frames`); a RecurrentPPO model (sb3-contrib) keeps its LSTM
+state across ``act`` calls. :meth:`SB3Controller.reset` clears both memories, so call it at
+every episode start.
 
 Everything that can be checked is checked at load time, with an error naming the problem: a
 missing path, a file that is not an SB3 model, and a model trained on another observation layout
@@ -21,19 +27,29 @@ from typing import Any
 import numpy as np
 
 from agents.base import Controller
-from agents.rl.envs import observation_signature, signature_mismatch
+from agents.rl.envs import observation_signature, signature_mismatch, stacks_raw_frames
 
 MODEL_FILE, STATS_FILE, CONFIG_FILE = "model.zip", "vecnormalize.pkl", "config.json"
 
 
 class SB3Controller(Controller):
-    """A trained policy: observation -> (normalised) -> deterministic action.
+    """A trained policy: observation -> (normalised) -> (stacked) -> deterministic action.
 
-    :param model: a loaded SB3 algorithm (PPO or SAC).
-    :param obs_mean, obs_var: running observation statistics (None: no normalisation).
+    :param model: a loaded SB3 algorithm (PPO, SAC or sb3-contrib's RecurrentPPO).
+    :param obs_mean, obs_var: running observation statistics (None: no normalisation), of one
+        frame, or of the whole stack with ``stack_raw``.
     :param clip_obs: normalised observations are clipped to +-clip_obs (as in training).
     :param epsilon: added to the variance (as SB3's VecNormalize).
     :param config: the saved ``config.json`` content (for provenance), or {}.
+    :param frame_stack: frames the model's input stacks (None: ``config["train"]["frame_stack"]``,
+        1 when absent, as for models trained before frame stacking existed).
+    :param stack_raw: stack raw frames, then normalise the stack (VecFrameStack below
+        VecNormalize, as for SAC) instead of stacking normalised frames (None: from the
+        config's algorithm, :func:`~agents.rl.envs.stacks_raw_frames`).
+
+    ``shape`` is one observation's (what :meth:`act` takes); the model's input is
+    ``frame_stack`` times as long. Memory (the frame stack, the LSTM state) lives from one
+    :meth:`reset` to the next.
     """
 
     name = "sb3"
@@ -47,20 +63,56 @@ class SB3Controller(Controller):
         epsilon: float = 1e-8,
         config: dict[str, Any] | None = None,
         deterministic: bool = True,
+        frame_stack: int | None = None,
+        stack_raw: bool | None = None,
     ) -> None:
         self.model = model
-        self.shape = tuple(model.observation_space.shape)
         self.config = dict(config or {})
         self.deterministic = deterministic
+        if frame_stack is None:
+            frame_stack = frame_stack_of(self.config)
+        self.input_shape = tuple(model.observation_space.shape)
+        if len(self.input_shape) != 1 or self.input_shape[0] % frame_stack:
+            raise ValueError(
+                f"model input shape {list(self.input_shape)} is not frame_stack={frame_stack} "
+                "flat frames"
+            )
+        self.frame_stack = int(frame_stack)
+        self.shape = (self.input_shape[0] // self.frame_stack,)
+        if stack_raw is None:
+            algo = self.config.get("train", {}).get("algo", self.config.get("algo", ""))
+            stack_raw = stacks_raw_frames(algo)
+        self.stack_raw = bool(stack_raw) and self.frame_stack > 1
+        #: RecurrentPPO's policy carries an LSTM state between steps
+        self.recurrent = hasattr(model.policy, "lstm_hidden_state_shape")
         self._mean = None if obs_mean is None else np.asarray(obs_mean, dtype=np.float64)
         self._std = None if obs_var is None else np.sqrt(np.asarray(obs_var) + epsilon)
         self._clip = float(clip_obs)
+        self._clear_memory()
+
+    def _clear_memory(self) -> None:
+        # VecFrameStack at an episode start: all slots zero (the newest is then filled in).
+        dtype = self.model.observation_space.dtype or np.float32
+        self._stack = np.zeros(self.input_shape, dtype=dtype)
+        self._lstm_state: tuple[np.ndarray, ...] | None = None  # None: zeros (sb3-contrib)
+        self._episode_start = True
+
+    def reset(self, seed: int | None, info: dict[str, Any]) -> None:
+        """Start an episode: forget the stacked frames and the LSTM state."""
+        self._clear_memory()
 
     def normalise(self, observation: np.ndarray) -> np.ndarray:
         obs = np.asarray(observation, dtype=np.float64)
         if self._mean is not None:
             obs = np.clip((obs - self._mean) / self._std, -self._clip, self._clip)
         return obs.astype(np.float32)
+
+    def _push(self, frame: np.ndarray) -> np.ndarray:
+        """VecFrameStack's update: shift out the oldest frame, the newest goes last."""
+        n = self.shape[0]
+        self._stack[:-n] = self._stack[n:].copy()
+        self._stack[-n:] = frame
+        return self._stack.copy()
 
     def act(self, observation: np.ndarray, info: dict[str, Any]) -> np.ndarray:
         obs = np.asarray(observation)
@@ -70,8 +122,31 @@ class SB3Controller(Controller):
                 f"observation shape {obs.shape} does not match the model's {self.shape} "
                 f"(trained with n_obs_bodies={k})"
             )
-        action, _ = self.model.predict(self.normalise(obs), deterministic=self.deterministic)
+        if self.stack_raw:
+            x = self.normalise(self._push(obs))
+        else:
+            x = self.normalise(obs)
+            if self.frame_stack > 1:
+                x = self._push(x)
+        if self.recurrent:
+            action, self._lstm_state = self.model.predict(
+                x,
+                state=self._lstm_state,
+                episode_start=np.array([self._episode_start]),
+                deterministic=self.deterministic,
+            )
+        else:
+            action, _ = self.model.predict(x, deterministic=self.deterministic)
+        self._episode_start = False
         return np.clip(np.asarray(action, dtype=np.float32).reshape(-1), -1.0, 1.0)
+
+
+def frame_stack_of(config: dict[str, Any]) -> int:
+    """The frames a saved model stacks (``config.json``'s ``train.frame_stack``; default 1)."""
+    k = config.get("train", {}).get("frame_stack", 1)
+    if isinstance(k, bool) or not isinstance(k, int) or k < 1:
+        raise ValueError(f"config.json: train.frame_stack must be an int >= 1, got {k!r}")
+    return k
 
 
 def _resolve(path: str | Path) -> tuple[Path, Path]:
@@ -89,16 +164,26 @@ def _resolve(path: str | Path) -> tuple[Path, Path]:
     return p, p.parent
 
 
+def _recurrent_ppo() -> type:
+    try:
+        from sb3_contrib import RecurrentPPO
+    except ImportError as exc:  # an optional dependency (the ``rl`` extra)
+        raise ImportError("recurrent_ppo models need sb3-contrib (the 'rl' extra)") from exc
+    return RecurrentPPO
+
+
 def _algo_of(zip_path: Path, config: dict[str, Any]) -> type:
     from stable_baselines3 import PPO, SAC
 
-    table = {"ppo": PPO, "sac": SAC}
+    table = {"ppo": lambda: PPO, "sac": lambda: SAC, "recurrent_ppo": _recurrent_ppo}
     if config.get("algo") in table:
-        return table[config["algo"]]
+        return table[config["algo"]]()
     with zipfile.ZipFile(zip_path) as zf:
         data = zf.read("data").decode("utf-8", "replace")
     if "stable_baselines3.sac." in data:
         return SAC
+    if "sb3_contrib.common.recurrent." in data:  # before PPO: RecurrentActorCriticPolicy
+        return _recurrent_ppo()
     if "ActorCriticPolicy" in data:  # PPO's (and A2C's, which PPO.load reads) policy class
         return PPO
     raise ValueError(f"{zip_path}: cannot tell the algorithm (supported: {sorted(table)})")
@@ -121,7 +206,8 @@ def load_sb3_controller(
         when ``expected`` is not given.
     :raises FileNotFoundError: the path (or the folder's ``model.zip``) does not exist.
     :raises ValueError: not an SB3 model, or trained on another observation layout (the message
-        names each differing field of the signature).
+        names each differing field of the signature), or a model input that is not
+        ``train.frame_stack`` frames of the target env's observation.
     """
     zip_path, folder = _resolve(path)
     if not zipfile.is_zipfile(zip_path):
@@ -153,12 +239,23 @@ def load_sb3_controller(
     algo = _algo_of(zip_path, config)
     custom = {"learning_rate": 0.0, "lr_schedule": lambda _: 0.0, "clip_range": lambda _: 0.0}
     model = algo.load(zip_path, device="cpu", custom_objects=custom)
+    # The signature describes one frame; a frame-stacked model's input is k frames long.
+    k = frame_stack_of(config)
+    env_shape = list(expected["shape"])
+    want = [env_shape[0] * k, *env_shape[1:]] if env_shape else env_shape
     shape = tuple(model.observation_space.shape)
-    if list(shape) != list(expected["shape"]):  # no config, or a config that does not match
+    if list(shape) != want:  # no config, or a config that does not match
+        stacked = f" x frame_stack {k} = {want}" if k > 1 else ""
+        hint = ""
+        if k == 1 and len(shape) == 1 and env_shape and shape[0] % env_shape[0] == 0:
+            hint = " (a frame-stacked model? its config.json must give train.frame_stack)"
         raise ValueError(
             f"{zip_path}: trained on another observation layout than the target env: "
-            f"shape: model {list(shape)}, env {expected['shape']}"
+            f"shape: model {list(shape)}, env {env_shape}{stacked}{hint}"
         )
+    algo_name = config.get("train", {}).get("algo", config.get("algo", ""))
+    stack_raw = k > 1 and stacks_raw_frames(algo_name)
+    norm_shape = shape if stack_raw else tuple(env_shape)  # what VecNormalize saw
 
     mean = var = None
     clip, eps = 10.0, 1e-8
@@ -169,12 +266,15 @@ def load_sb3_controller(
         if getattr(vn, "norm_obs", True):
             mean, var = vn.obs_rms.mean, vn.obs_rms.var
             clip, eps = float(vn.clip_obs), float(vn.epsilon)
-            if tuple(np.shape(mean)) != shape:
+            if tuple(np.shape(mean)) != norm_shape:
                 raise ValueError(
-                    f"{stats}: statistics of shape {np.shape(mean)} for a model of shape {shape}"
+                    f"{stats}: statistics of shape {np.shape(mean)} for observations of shape "
+                    f"{norm_shape}"
                 )
     elif config.get("train", {}).get("norm_obs"):
         raise FileNotFoundError(f"{folder} has no {STATS_FILE} but the model was trained with it")
-    ctrl = SB3Controller(model, mean, var, clip, eps, config, deterministic)
+    ctrl = SB3Controller(
+        model, mean, var, clip, eps, config, deterministic, frame_stack=k, stack_raw=stack_raw
+    )
     ctrl.name = f"sb3:{path}"
     return ctrl

@@ -1,5 +1,6 @@
-"""Training logic: PPO (default) or SAC on a soccer_env task, with evaluation, checkpoints,
-TensorBoard logs, resumption, and a model folder that
+"""Training logic: PPO (default), SAC or RecurrentPPO (sb3-contrib, an LSTM policy) on a
+soccer_env task, optionally on stacked observations (``frame_stack``), with evaluation,
+checkpoints, TensorBoard logs, resumption, and a model folder that
 :func:`agents.rl.policy.load_sb3_controller` loads.
 
 Layout written by :func:`train`::
@@ -22,12 +23,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import sb3_contrib
 import stable_baselines3
 import torch
+from sb3_contrib import RecurrentPPO
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback
-from stable_baselines3.common.vec_env import VecEnv, VecNormalize
+from stable_baselines3.common.vec_env import VecEnv, unwrap_vec_normalize
 
 from agents.rl.callbacks import (
     METRICS_FILE,
@@ -39,7 +42,11 @@ from agents.rl.config import TrainConfig
 from agents.rl.curriculum import CurriculumCallback, curriculum_stages
 from agents.rl.envs import make_vec_env, observation_signature
 
-ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC}
+ALGORITHMS: dict[str, type[BaseAlgorithm]] = {
+    "ppo": PPO,
+    "sac": SAC,
+    "recurrent_ppo": RecurrentPPO,
+}
 CONFIG_FILE = "config.json"
 MODEL_FILE = "model.zip"
 STATS_FILE = "vecnormalize.pkl"
@@ -75,16 +82,24 @@ def _build_model(cfg: TrainConfig, venv: VecEnv, tb: Path) -> BaseAlgorithm:
         device="cpu",
         verbose=cfg.verbose,
     )
+    ppo = dict(
+        n_steps=cfg.n_steps,
+        n_epochs=cfg.n_epochs,
+        gae_lambda=cfg.gae_lambda,
+        clip_range=cfg.clip_range,
+        ent_coef=cfg.ent_coef,
+    )
     if cfg.algo == "ppo":
-        return PPO(
-            "MlpPolicy",
-            n_steps=cfg.n_steps,
-            n_epochs=cfg.n_epochs,
-            gae_lambda=cfg.gae_lambda,
-            clip_range=cfg.clip_range,
-            ent_coef=cfg.ent_coef,
-            **common,
-        )
+        return PPO("MlpPolicy", **ppo, **common)
+    if cfg.algo == "recurrent_ppo":
+        # The LSTM reads the features (actor and critic each have one, sb3-contrib's default);
+        # net_arch is the MLP after it.
+        common["policy_kwargs"] = {
+            **common["policy_kwargs"],
+            "lstm_hidden_size": cfg.lstm_hidden_size,
+            "n_lstm_layers": cfg.n_lstm_layers,
+        }
+        return RecurrentPPO("MlpLstmPolicy", **ppo, **common)
     return SAC(
         "MlpPolicy",
         buffer_size=cfg.buffer_size,
@@ -110,11 +125,12 @@ def last_checkpoint(log_dir: str | Path) -> tuple[Path, int] | None:
 
 
 def _restore_stats(venv: VecEnv, path: Path) -> None:
-    if isinstance(venv, VecNormalize) and path.exists():
+    norm = unwrap_vec_normalize(venv)  # below a VecFrameStack when frame_stack > 1
+    if norm is not None and path.exists():
         with open(path, "rb") as fh:
             saved = pickle.load(fh)
-        venv.obs_rms = saved.obs_rms
-        venv.ret_rms = saved.ret_rms
+        norm.obs_rms = saved.obs_rms
+        norm.ret_rms = saved.ret_rms
 
 
 def write_config(path: Path, cfg: TrainConfig, **extra: Any) -> None:
@@ -126,6 +142,7 @@ def write_config(path: Path, cfg: TrainConfig, **extra: Any) -> None:
         "observation": config_signature(cfg),
         "versions": {
             "stable_baselines3": stable_baselines3.__version__,
+            "sb3_contrib": sb3_contrib.__version__,
             "torch": torch.__version__,
         },
         **extra,
@@ -202,8 +219,9 @@ def train(cfg: TrainConfig, extra_callbacks: list[BaseCallback] | None = None) -
     done = int(model.num_timesteps)
     # Final checkpoint: a later --resume with a larger budget continues from here.
     model.save(log / "checkpoints" / f"ckpt_{done}_steps.zip")
-    if isinstance(venv, VecNormalize):
-        venv.save(str(log / "checkpoints" / f"ckpt_vecnormalize_{done}_steps.pkl"))
+    norm = unwrap_vec_normalize(venv)
+    if norm is not None:
+        norm.save(str(log / "checkpoints" / f"ckpt_vecnormalize_{done}_steps.pkl"))
 
     last_eval = {k: float(v[-1]) for k, v in eval_cb.metric_log.items() if v}
     rate = (done - start) / wall if wall > 0 else 0.0
@@ -223,10 +241,12 @@ def train(cfg: TrainConfig, extra_callbacks: list[BaseCallback] | None = None) -
 
 
 def _export(cfg: TrainConfig, model: BaseAlgorithm, venv: VecEnv, out: Path, log: Path) -> None:
-    """Write the final model (and its observation statistics) and the eval logs to ``out``."""
+    """Write the final model (and its one-frame observation statistics) and the eval logs to
+    ``out``."""
     model.save(out / MODEL_FILE)
-    if isinstance(venv, VecNormalize):
-        venv.save(str(out / STATS_FILE))
+    norm = unwrap_vec_normalize(venv)
+    if norm is not None:
+        norm.save(str(out / STATS_FILE))
     else:
         (out / STATS_FILE).unlink(missing_ok=True)
     for name in ("evaluations.npz", METRICS_FILE):
