@@ -13,8 +13,14 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q -e ".[all]"
 	touch $(STAMP)
 
+# The main job: the baseline, the scripted controllers and the committed RL models on the library
+# (6 scenes x 20 paired seeds) and on the generalisation benchmark's test split (8 families x 10
+# paired instances). test is for reporting only: tune on train, select on validation.
+CONTROLLERS := davg_lmpc,davg_nmpc,straight_chaser,potential_field,random,sb3:models/gotoball_ppo,sb3:models/gotoball_sac
+
 eval: $(STAMP)
-	$(PY) -m scripts.evaluate --workers 2 --overwrite --out results/report.md
+	$(PY) -m scripts.evaluate --workers 2 --overwrite --suite library,generalisation --split test \
+		--instances 10 --controllers $(CONTROLLERS) --out results/report.md
 
 test: $(STAMP)
 	$(PY) -m pytest -q -n 2
