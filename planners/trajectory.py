@@ -13,6 +13,28 @@ Inputs are body-frame ``(vx, vy, ω)`` defined from consecutive samples so that 
 model of section III-A, ``X_{k+1} = X_k + R(θ_k) [vx, vy, ω]ᵀ dt``, reproduces the states from the
 inputs exactly (up to round-off). Over a step that contains a corner the input is the chord, so
 ``vy`` may be non-zero there.
+
+**Speed profile** (``TrajectoryConfig.speed_profile``, off by default; then everything above holds
+unchanged). The robot walks the polyline at up to ``max_speed`` and speeds up and slows down at
+``max_accel`` (a trapezoid per segment, from a forward pass and a backward pass over the vertex
+speeds), starting at ``start_speed``:
+
+* a corner turning by more than ``walk_turn`` is turned on the spot (the paper's model: speed 0
+  there, then ``|Δ| / turn_rate`` of turning);
+* a gentler corner is turned while walking through it, the heading ramping at ``turn_rate`` over
+  a window centred on the corner. The motion then deviates from the heading by up to ``|Δ|/2``,
+  so the corner speed is at most ``lateral_speed / sin(|Δ|/2)`` (the sideways component within
+  the robot's ``vy`` limit) and at most ``turn_rate · L / |Δ|`` (the turn fits in either
+  neighbouring segment of length ``L``): the turn's cost in time, as the AVG's turn weight;
+* at the start the robot walks at ``start_speed`` along its heading: it walks through up to
+  ``walk_turn * min(1, start_speed / lateral_speed)`` of the first turn (a standing robot turns
+  on the spot first, a walking one carries its speed; continuous in ``start_speed`` except
+  where that angle meets the turn, where the start speed drops by at most ``lateral_speed``);
+* ``speed_limits`` caps the speed at given waypoints (e.g. near bodies), and the goal is reached
+  at rest (no overshoot).
+
+Positions are then quadratic in time within each phase (C1 along the path, except at on-the-spot
+corners where the speed is 0), headings still piecewise linear; inputs are defined as above.
 """
 
 from __future__ import annotations
@@ -28,18 +50,45 @@ import numpy as np
 class TrajectoryConfig:
     """Nominal motion used to time a path.
 
-    :ivar nominal_speed: walking speed along segments [m/s], > 0.
-    :ivar turn_rate: turning-in-place rate at corners [rad/s], > 0.
+    :ivar nominal_speed: walking speed along segments [m/s], > 0 (without the profile).
+    :ivar turn_rate: turning rate at corners [rad/s], > 0 (in place; with the profile also
+        while walking through a gentle corner).
+    :ivar speed_profile: time the path with the speed profile (module docstring) instead of
+        the constant ``nominal_speed``.
+    :ivar max_speed: profile: top speed on clear straight segments [m/s], > 0 (the robot's
+        ``vx_max``).
+    :ivar max_accel: profile: acceleration and deceleration along the path [m/s^2], > 0 (the
+        robot's ``ax_max``).
+    :ivar lateral_speed: profile: sideways speed allowed while turning through a corner
+        [m/s], > 0 (the robot's ``vy_max``).
+    :ivar walk_turn: profile: corners turning by more than this are turned on the spot [rad],
+        in [0, pi].
     """
 
     nominal_speed: float = 1.0  # m/s
     turn_rate: float = 1.5  # rad/s
+    speed_profile: bool = False
+    max_speed: float = 2.0  # m/s
+    max_accel: float = 1.5  # m/s^2
+    lateral_speed: float = 0.6  # m/s
+    walk_turn: float = math.pi / 2  # rad
 
     def __post_init__(self) -> None:
-        for name in ("nominal_speed", "turn_rate"):
+        for name in ("nominal_speed", "turn_rate", "max_speed", "max_accel", "lateral_speed"):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
                 raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+        if not isinstance(self.speed_profile, bool):
+            raise ValueError(f"speed_profile must be a bool, got {self.speed_profile!r}")
+        w = self.walk_turn
+        if not isinstance(w, (int, float)) or not 0.0 <= w <= math.pi:
+            raise ValueError(f"walk_turn must be in [0, pi] rad, got {w!r}")
+
+    @property
+    def top_speed(self) -> float:
+        """The fastest the reference walks [m/s]: ``max_speed`` with the profile, else
+        ``nominal_speed``."""
+        return self.max_speed if self.speed_profile else self.nominal_speed
 
 
 @dataclass(frozen=True)
@@ -94,9 +143,24 @@ def path_duration(
     start_heading: float,
     config: TrajectoryConfig | None = None,
     goal_heading: float | None = None,
+    start_speed: float = 0.0,
+    speed_limits: np.ndarray | None = None,
 ) -> float:
-    """Time [s] to walk the whole path at the nominal speed, turning in place at the turn rate."""
-    times, _ = path_knots(waypoints, start_heading, config or TrajectoryConfig(), goal_heading)
+    """Time [s] to walk the whole path at the nominal speed, turning in place at the turn rate
+    (with ``config.speed_profile``: along the profile, ``start_speed`` and ``speed_limits`` as
+    in :func:`sample_path`)."""
+    cfg = config or TrajectoryConfig()
+    if cfg.speed_profile:
+        prof = _Profile(
+            _waypoints(waypoints),
+            _finite(start_heading, "start_heading"),
+            cfg,
+            _goal(goal_heading),
+            _speed(start_speed),
+            speed_limits,
+        )
+        return prof.duration
+    times, _ = path_knots(waypoints, start_heading, cfg, goal_heading)
     return float(times[-1])
 
 
@@ -108,6 +172,8 @@ def sample_path(
     config: TrajectoryConfig | None = None,
     goal_heading: float | None = None,
     elapsed: float = 0.0,
+    start_speed: float = 0.0,
+    speed_limits: np.ndarray | None = None,
 ) -> Reference:
     """Sample the timed path at ``elapsed + k·dt``, k = 0..n_steps (holds the goal after the end).
 
@@ -116,6 +182,9 @@ def sample_path(
     :param dt: sampling step [s], > 0 (the paper's MPC uses 0.25 s).
     :param n_steps: number of steps N ≥ 1 (the MPC horizon).
     :param elapsed: time already spent along the path [s], ≥ 0.
+    :param start_speed: profile only: forward speed at the start [m/s] (negative: 0).
+    :param speed_limits: profile only: (m,) speed caps at the waypoints [m/s], > 0 (``inf``: no
+        cap).
     """
     dt = _finite(dt, "dt")
     if dt <= 0:
@@ -125,13 +194,160 @@ def sample_path(
     elapsed = _finite(elapsed, "elapsed")
     if elapsed < 0:
         raise ValueError(f"elapsed must be >= 0 s, got {elapsed}")
-    times, poses = path_knots(waypoints, start_heading, config or TrajectoryConfig(), goal_heading)
+    cfg = config or TrajectoryConfig()
     t = elapsed + dt * np.arange(n_steps + 1)
-    x = np.column_stack([np.interp(t, times, poses[:, c]) for c in range(3)])
+    if cfg.speed_profile:
+        prof = _Profile(
+            _waypoints(waypoints),
+            _finite(start_heading, "start_heading"),
+            cfg,
+            _goal(goal_heading),
+            _speed(start_speed),
+            speed_limits,
+            until=float(t[-1]),
+        )
+        x = prof.sample(t)
+    else:
+        times, poses = path_knots(waypoints, start_heading, cfg, goal_heading)
+        x = np.column_stack([np.interp(t, times, poses[:, c]) for c in range(3)])
     dx = np.diff(x, axis=0) / dt
     c, s = np.cos(x[:-1, 2]), np.sin(x[:-1, 2])
     u = np.column_stack([c * dx[:, 0] + s * dx[:, 1], -s * dx[:, 0] + c * dx[:, 1], dx[:, 2]])
     return Reference(t, x, u)
+
+
+class _Profile:
+    """The speed-profile timing of a path (module docstring): pieces of constant acceleration
+    along the arc length, and heading knots (time, unwrapped heading)."""
+
+    def __init__(
+        self,
+        pts: np.ndarray,
+        start_heading: float,
+        cfg: TrajectoryConfig,
+        goal_heading: float | None,
+        start_speed: float,
+        speed_limits: np.ndarray | None,
+        until: float = math.inf,
+    ) -> None:
+        """``until``: only the pieces up to this time [s] are needed (the sampled horizon):
+        later segments are not timed (their vertex speeds still bound the earlier ones)."""
+        caps = np.full(len(pts), np.inf)
+        if speed_limits is not None:
+            caps = np.asarray(speed_limits, dtype=float).reshape(-1)
+            if caps.shape != (len(pts),) or np.isnan(caps).any() or (caps <= 0).any():
+                raise ValueError(
+                    f"speed_limits must be ({len(pts)},) speeds > 0 m/s, got {speed_limits!r}"
+                )
+        d = np.diff(pts, axis=0)
+        length = np.hypot(d[:, 0], d[:, 1])
+        keep = length > 0.0
+        vertex = np.concatenate(([True], keep))  # a repeated waypoint is dropped
+        self.pts, caps = pts[vertex], caps[vertex]
+        seg, length = d[keep], length[keep]
+        self.s_knots = np.concatenate(([0.0], np.cumsum(length)))
+        n = len(length)
+        phi = np.arctan2(seg[:, 1], seg[:, 0])
+        turn = np.remainder(np.diff(np.concatenate(([start_heading], phi))) + np.pi, 2 * np.pi)
+        turn -= np.pi  # (n,) wrapped turn before each segment
+        w, a, vmax = cfg.turn_rate, cfg.max_accel, cfg.max_speed
+        in_place = np.abs(turn) > cfg.walk_turn
+        if n:  # the start: the slower the robot, the less of the first turn it walks
+            walkable = cfg.walk_turn * min(1.0, start_speed / cfg.lateral_speed)
+            in_place[0] = abs(turn[0]) > walkable
+        half_sin = np.sin(0.5 * np.abs(turn))
+        v = np.minimum(np.full(n + 1, vmax), caps)
+        with np.errstate(divide="ignore"):
+            lateral = cfg.lateral_speed / half_sin
+            fit = w * np.minimum(length, np.concatenate((length[:1], length[:-1]))) / np.abs(turn)
+        v[:n] = np.minimum(v[:n], np.minimum(lateral, fit))
+        # At the start the robot moves along its heading: the reference sets off along the first
+        # segment at the part of that speed its lateral limit allows.
+        with np.errstate(divide="ignore"):
+            start = min(start_speed, cfg.lateral_speed / abs(np.sin(turn[0]))) if n else 0.0
+        v[0] = min(v[0], start)
+        v[:n][in_place] = 0.0
+        v[n] = 0.0  # at rest at the goal
+        # Python floats for the per-vertex loops (numpy scalars cost ~10x per operation).
+        v, length, s_knots = v.tolist(), length.tolist(), self.s_knots.tolist()
+        turns, in_place = turn.tolist(), in_place.tolist()
+        for i in range(1, n + 1):  # forward: reachable from the previous vertex
+            v[i] = min(v[i], math.sqrt(v[i - 1] ** 2 + 2 * a * length[i - 1]))
+        for i in range(n - 1, -1, -1):  # backward: can stop in time for the next one
+            v[i] = min(v[i], math.sqrt(v[i + 1] ** 2 + 2 * a * length[i]))
+        # Pieces of constant acceleration: start time, arc length, speed, acceleration.
+        pt, ps, pv, pa = [0.0], [0.0], [0.0], [0.0]
+        t = 0.0
+        theta = start_heading
+        kt, kth = [0.0], [theta]
+
+        def ramp(start: float, delta: float) -> None:
+            nonlocal theta
+            start = max(start, kt[-1])
+            kt.extend((start, start + abs(delta) / w))
+            kth.extend((theta, theta + delta))
+            theta += delta
+
+        complete = True
+        for i in range(n):
+            if t > until:
+                complete = False
+                break
+            if turns[i] != 0.0:
+                if in_place[i]:
+                    pt.append(t), ps.append(s_knots[i]), pv.append(0.0), pa.append(0.0)
+                    ramp(t, turns[i])
+                    t = kt[-1]
+                else:  # through the corner: centred on it (from the start: now)
+                    ramp(t - (0.5 * abs(turns[i]) / w if i else 0.0), turns[i])
+            v0, v1, s0 = v[i], v[i + 1], s_knots[i]
+            peak = min(vmax, math.sqrt(max(0.0, a * length[i] + 0.5 * (v0 * v0 + v1 * v1))))
+            peak = max(peak, v0, v1)
+            d_acc = (peak * peak - v0 * v0) / (2 * a)
+            d_dec = (peak * peak - v1 * v1) / (2 * a)
+            cruise = max(0.0, length[i] - d_acc - d_dec)
+            for dur, v_start, acc, ds in (
+                ((peak - v0) / a, v0, a, d_acc),
+                (cruise / peak if peak > 0 else 0.0, peak, 0.0, cruise),
+                ((peak - v1) / a, peak, -a, d_dec),
+            ):
+                if dur > 0.0:
+                    pt.append(t), ps.append(s0), pv.append(v_start), pa.append(acc)
+                    t += dur
+                    s0 += ds
+        end = t
+        if complete and goal_heading is not None:
+            delta = math.remainder(goal_heading - theta, 2.0 * math.pi)
+            if delta == -math.pi:
+                delta = math.pi
+            if delta != 0.0:
+                ramp(end, delta)
+        if complete:  # at rest at the goal from ``end`` on
+            pt.append(end), ps.append(s_knots[-1]), pv.append(0.0), pa.append(0.0)
+        self.pt, self.ps, self.pv, self.pa = (np.asarray(z) for z in (pt, ps, pv, pa))
+        self.kt, self.kth = np.asarray(kt), np.asarray(kth)
+        self.complete = complete
+        self.duration = float(max(end, self.kt[-1])) if complete else math.inf
+
+    def sample(self, t: np.ndarray) -> np.ndarray:
+        """(len(t), 3) poses at times ``t`` [s]."""
+        k = np.searchsorted(self.pt, t, side="right") - 1
+        tau = t - self.pt[k]
+        s = self.ps[k] + self.pv[k] * tau + 0.5 * self.pa[k] * tau * tau
+        s = np.minimum(s, self.s_knots[-1])
+        if k.size and self.complete:  # in the last piece (at rest at the goal) s stays put
+            s = np.where(k == len(self.pt) - 1, self.s_knots[-1], s)
+        x = np.interp(s, self.s_knots, self.pts[:, 0])
+        y = np.interp(s, self.s_knots, self.pts[:, 1])
+        return np.column_stack((x, y, np.interp(t, self.kt, self.kth)))
+
+
+def _goal(goal_heading: float | None) -> float | None:
+    return None if goal_heading is None else _finite(goal_heading, "goal_heading")
+
+
+def _speed(value: object) -> float:
+    return max(0.0, _finite(value, "start_speed"))
 
 
 def _finite(value: object, name: str) -> float:

@@ -13,6 +13,7 @@ from planners.trajectory import TrajectoryConfig
 
 REPLAN_POLICIES = ("every_tick", "on_invalidation")
 MPC_KINDS = ("linear", "nonlinear")
+SEARCH_KINDS = ("active", "pattern")
 
 
 @dataclass(frozen=True)
@@ -34,10 +35,33 @@ class BaselineConfig:
     :ivar deviation_tolerance: on_invalidation: replan when the robot is this far off the
         path [m], > 0.
     :ivar max_path_age: on_invalidation: replan at least this often [s], > 0.
-    :ivar search_points: where to look while the ball has never been seen, visited in turn with
-        a full turn on the spot at each (:mod:`agents.baseline.search`) [m]; walked to with the
-        same pipeline, so the search avoids obstacles too.
-    :ivar search_omega: turn rate on the spot at a search point [rad/s], > 0.
+    :ivar search: how to look for a ball not in view: ``"active"`` (the next view that brings
+        the most not-yet-seen area into view per second, from a map of the area seen so far,
+        :mod:`agents.baseline.active_search`; also when the last-known ball was looked at and is
+        not there) or ``"pattern"`` (the fixed ``search_points``, only while the ball was never
+        seen; the old behaviour, kept for comparison). Both walk with the same pipeline, so the
+        search avoids obstacles too.
+    :ivar search_points: pattern: visited in turn with a full turn on the spot at each
+        (:mod:`agents.baseline.search`) [m].
+    :ivar search_omega: pattern: turn rate on the spot at a search point [rad/s], > 0.
+    :ivar search_cell: active: side of the seen map's cells [m], > 0 (0.5: 504 cells on the
+        14 x 9 m pitch, ~15 us per update; the ball is 0.22 m wide).
+    :ivar search_looks: active: ticks a cell (or the last-known ball) must be in view to count
+        as looked at, >= 1 (3: a visible ball is missed with p 0.1 per tick, 3 misses 0.001).
+    :ivar search_edge: active: the view counted as looked at is the camera's less this angle on
+        each side [rad], >= 0 (heading sway ~0.04 rad plus part of a cell's width).
+    :ivar search_range_margin: active: ... and its range less this [m], >= 0 (the half diagonal
+        of a 0.5 m cell is 0.35 m).
+    :ivar search_spacing: active: lattice spacing of the candidate view positions [m], > 0.
+    :ivar search_headings: active: candidate headings per view position, >= 1.
+    :ivar search_overhead: active: time added to every candidate's cost [s], > 0 (starting and
+        stopping; keeps a tiny turn from scoring infinitely).
+    :ivar search_hysteresis: active: keep the current view unless another scores this share
+        better, >= 0.
+    :ivar search_period: active: re-choose the view at least this often [s], > 0 (the map
+        grows as the robot walks).
+    :ivar search_turn_rate: active: turn rate on the spot while scanning [rad/s], > 0; ``None``:
+        the robot's ``omega_max``.
     :ivar memory: how long bodies that left the camera's view stay obstacles [s], >= 0 (0: off);
         see :class:`agents.baseline.obstacles.ObstacleMemory`.
     :ivar camera_fov: the camera's full field of view, for the memory [rad], in (0, 2 pi];
@@ -45,6 +69,18 @@ class BaselineConfig:
         The memory forgets a body whose place is in view within ``min(obstacle_range, camera
         max_range)`` but undetected.
     :ivar kick: request a kick when at the ball.
+    :ivar trajectory: the reference timing (:mod:`planners.trajectory`); by default the
+        paper's constant ``nominal_speed`` (1.2 m/s) with turns on the spot; with
+        ``speed_profile=True`` a profile whose ``max_speed``, ``max_accel`` and
+        ``lateral_speed`` are capped at the robot's ``vx_max``, ``ax_max`` and ``vy_max``.
+        The defaults (``search="pattern"``, no profile) are the measured baseline of
+        docs/results.md; the active search and the profile are options until they are tuned on
+        the validation split without raising the library's collisions (issue 12).
+    :ivar near_speed: speed profile: the reference's cap at a waypoint on a keep-out boundary
+        [m/s], > 0 (1.2: the old constant speed, with which the library's collisions were
+        measured); the cap rises linearly to none at ``near_distance``.
+    :ivar near_distance: speed profile: clearance from the keep-out circles beyond which a
+        waypoint is not capped [m], > 0.
     :ivar mpc: the tracker's settings; ``None``: defaults with ``max_obstacles`` 4 (LMPC) or 8
         (NMPC) nearest keep-out circles as the MPC's collision constraints.
     """
@@ -57,8 +93,19 @@ class BaselineConfig:
     goal_tolerance: float = 0.15  # m
     deviation_tolerance: float = 0.25  # m
     max_path_age: float = 0.5  # s
+    search: str = "pattern"
     search_points: tuple[tuple[float, float], ...] = SEARCH_POINTS  # m
     search_omega: float = 1.5  # rad/s
+    search_cell: float = 0.5  # m
+    search_looks: int = 3  # ticks
+    search_edge: float = 0.1  # rad
+    search_range_margin: float = 0.5  # m
+    search_spacing: float = 1.5  # m
+    search_headings: int = 8
+    search_overhead: float = 0.5  # s
+    search_hysteresis: float = 0.25
+    search_period: float = 0.5  # s
+    search_turn_rate: float | None = None  # rad/s; None: info["robot"]["limits"]["omega_max"]
     memory: float = 3.0  # s
     camera_fov: float | None = None  # rad; None: info["robot"]["camera"]["fov"]
     kick: bool = False
@@ -66,6 +113,8 @@ class BaselineConfig:
     trajectory: TrajectoryConfig = field(
         default_factory=lambda: TrajectoryConfig(nominal_speed=1.2, turn_rate=1.5)
     )
+    near_speed: float = 1.2  # m/s
+    near_distance: float = 0.5  # m
     # None: MPCConfig(max_obstacles=4) for the LMPC, 8 for the NMPC. The LMPC's 4 nearest
     # keep-out circles are its collision constraints (DAVG plans around all of them): on the
     # 840-episode report its records were identical to 8 slots, and with 8 perceived bodies its
@@ -78,21 +127,38 @@ class BaselineConfig:
             raise ValueError(f"mpc_kind must be one of {MPC_KINDS}, got {self.mpc_kind!r}")
         if self.replan not in REPLAN_POLICIES:
             raise ValueError(f"replan must be one of {REPLAN_POLICIES}, got {self.replan!r}")
+        if self.search not in SEARCH_KINDS:
+            raise ValueError(f"search must be one of {SEARCH_KINDS}, got {self.search!r}")
+        for name in ("search_looks", "search_headings"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
         for name, lo_open in (
             ("margin", False),
             ("plan_inflation", False),
             ("search_omega", True),
+            ("search_cell", True),
+            ("search_edge", False),
+            ("search_range_margin", False),
+            ("search_spacing", True),
+            ("search_overhead", True),
+            ("search_hysteresis", False),
+            ("search_period", True),
             ("memory", False),
             ("obstacle_range", True),
             ("goal_tolerance", True),
             ("deviation_tolerance", True),
             ("max_path_age", True),
+            ("near_speed", True),
+            ("near_distance", True),
         ):
             v = getattr(self, name)
-            ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-            if not ok or (v <= 0 if lo_open else v < 0):
+            if not _number(v) or (v <= 0 if lo_open else v < 0):
                 bound = "> 0" if lo_open else ">= 0"
                 raise ValueError(f"{name} must be a finite number {bound}, got {v!r}")
+        tr = self.search_turn_rate
+        if tr is not None and not (_number(tr) and tr > 0):
+            raise ValueError(f"search_turn_rate must be None or a finite number > 0, got {tr!r}")
         fov = self.camera_fov
         if fov is not None and not (
             isinstance(fov, Real) and not isinstance(fov, bool) and 0 < fov <= 2 * math.pi
@@ -124,3 +190,7 @@ class BaselineConfig:
         if self.mpc is not None:
             return self.mpc
         return MPCConfig(max_obstacles=4 if self.mpc_kind == "linear" else 8)
+
+
+def _number(v: object) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)

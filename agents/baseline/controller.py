@@ -38,13 +38,16 @@ import numpy as np
 
 from agents.base import Controller
 from agents.baseline.actions import ActionMapper
+from agents.baseline.active_search import ActiveSearch, LostBall, SearchParams
 from agents.baseline.config import BaselineConfig
 from agents.baseline.obstacles import ObstacleConverter, ObstacleMemory
 from agents.baseline.replan import project_on_polyline, segments_clear
 from agents.baseline.search import SearchPattern
+from agents.baseline.seen_map import SeenMap
 from planners.davg import DAVGPlanner
 from planners.mpc import LinearMPC, MPCSolution, NonlinearMPC
-from planners.trajectory import sample_path
+from planners.trajectory import TrajectoryConfig, sample_path
+from soccer_env.config import FieldConfig
 from soccer_env.perception import PerceptionConfig
 
 # A first segment shorter than this (the robot standing on a polygon vertex) has an arbitrary
@@ -70,7 +73,7 @@ class ControllerStats:
 
     ticks: int = 0
     replans: int = 0
-    searching: int = 0  # ticks spent turning to find a never-seen ball
+    searching: int = 0  # ticks spent searching for a ball not in view (or never seen: pattern)
     mpc_failures: int = 0
     errors: int = 0  # exceptions caught in act (fallback used)
     last_error: str | None = None
@@ -121,21 +124,68 @@ class DAVGMPCController(Controller):
         self._mapper = ActionMapper(None)
         self._obstacles = ObstacleConverter(0.3, cfg.margin, cfg.obstacle_range)
         self._memory = self._make_memory(None)
+        self._trajectory = self._robot_trajectory()
+        self._make_search(None)
         self._clear_episode()
 
-    def _make_memory(self, robot: Any) -> ObstacleMemory:
-        """The obstacle memory for the env's camera (``info["robot"]["camera"]``; the
-        perception's default camera when the info has none); ``config.camera_fov`` overrides the
-        field of view."""
-        cfg = self.config
+    def _camera(self, robot: Any) -> tuple[float, float]:
+        """(full field of view [rad], range [m]) of the env's camera (``info["robot"]["camera"]``;
+        the perception's default camera when the info has none); ``config.camera_fov``
+        overrides the field of view."""
         camera = robot.get("camera") if isinstance(robot, dict) else None
         fov, max_range = DEFAULT_CAMERA
         if isinstance(camera, dict):
             fov = float(camera.get("fov", fov))
             max_range = float(camera.get("max_range", max_range))
-        if cfg.camera_fov is not None:
-            fov = cfg.camera_fov
+        if self.config.camera_fov is not None:
+            fov = self.config.camera_fov
+        return fov, max_range
+
+    def _make_memory(self, robot: Any) -> ObstacleMemory:
+        """The obstacle memory for the env's camera (see :meth:`_camera`)."""
+        cfg = self.config
+        fov, max_range = self._camera(robot)
         return ObstacleMemory(cfg.memory, fov, min(cfg.obstacle_range, max_range))
+
+    def _robot_trajectory(self) -> TrajectoryConfig:
+        """``config.trajectory`` with the profile's speed, acceleration and lateral speed within
+        the robot's ``vx_max``, ``ax_max`` and ``vy_max``."""
+        t, r = self.config.trajectory, self._mapper.robot
+        return dataclasses.replace(
+            t,
+            max_speed=min(t.max_speed, r.vx_max),
+            max_accel=min(t.max_accel, r.ax_max),
+            lateral_speed=min(t.lateral_speed, r.vy_max),
+        )
+
+    def _make_search(self, robot: Any) -> None:
+        """The active search and lost-ball check for the env's camera and the robot's limits:
+        cells count as looked at inside the camera's view shrunk by ``search_edge`` per side
+        and ``search_range_margin``."""
+        cfg = self.config
+        fov, max_range = self._camera(robot)
+        fov = max(1e-3, fov - 2.0 * cfg.search_edge)
+        view_range = max(0.1, max_range - cfg.search_range_margin)
+        r = self._mapper.robot
+        field = FieldConfig()
+        seen = SeenMap(
+            field.length, field.width, cfg.search_cell, fov, view_range, cfg.search_looks
+        )
+        params = SearchParams(
+            speed=self._trajectory.top_speed,
+            walk_turn_rate=min(r.omega_max, self._trajectory.turn_rate),
+            turn_rate=min(r.omega_max, cfg.search_turn_rate or r.omega_max),
+            spacing=cfg.search_spacing,
+            n_headings=cfg.search_headings,
+            overhead=cfg.search_overhead,
+            hysteresis=cfg.search_hysteresis,
+            period=cfg.search_period,
+        )
+        key = (fov, view_range, params)
+        if getattr(self, "_search_key", None) != key:  # the candidate views cost ~10 ms to build
+            self._active = ActiveSearch(seen, params)
+            self._search_key = key
+        self._lost = LostBall(fov, view_range, cfg.search_looks)
 
     # ------------------------------------------------------------------------------ episode
     def _clear_episode(self) -> None:
@@ -147,6 +197,11 @@ class DAVGMPCController(Controller):
         self._path_time = -np.inf
         self._path_status = "ok"
         self._search.reset()
+        self._active.reset()
+        self._lost.reset()
+        self._searching = False  # active: a search is under way (its map is current)
+        self._goal_is_ball = False
+        self._last_vx = 0.0  # m/s, forward speed commanded on the last tick
         self._memory.reset()
 
     def reset(self, seed: int | None, info: dict[str, Any]) -> None:
@@ -160,6 +215,8 @@ class DAVGMPCController(Controller):
         r = self._mapper.robot
         self._obstacles = ObstacleConverter(r.radius, cfg.margin, cfg.obstacle_range)
         self._memory = self._make_memory(robot)
+        self._trajectory = self._robot_trajectory()
+        self._make_search(robot)
         bounds = (self._mapper.u_min, self._mapper.u_max)
         if self.mpc is None or bounds != self._mpc_bounds:
             mpc_cfg = dataclasses.replace(cfg.mpc_config, u_min=bounds[0], u_max=bounds[1])
@@ -191,26 +248,30 @@ class DAVGMPCController(Controller):
         assert mpc is not None
         est = info["estimate"]
         pose = np.asarray(est["pose"], dtype=float)
-        target = info.get("target")
-        if target is None:  # ball never seen: visit the search points, turning at each
-            st.searching += 1
-            point = self._search.step(pose, float(info.get("time", 0.0)))
-            if point is None:
-                self.solution = None  # no horizon this tick: do not draw the last one
-                return self._mapper(0.0, 0.0, cfg.search_omega)
-            goal = point
-        else:
-            goal = np.asarray(target, dtype=float)[:2]
-        t0 = time.perf_counter()
         now = float(info.get("time", 0.0))
+        point = None
+        if cfg.search == "pattern" and info.get("target") is None:
+            # The original behaviour, step for step: the pattern decides before the obstacles
+            # are updated, and a turn on the spot skips the obstacle memory.
+            st.searching += 1
+            point = self._search.step(pose, now)
+            if point is None:
+                return self._spin(cfg.search_omega)
+        t0 = time.perf_counter()
         bodies = self._memory(est["obstacles"], pose, now, est.get("obstacle_velocity"))
         keep_out = self._obstacles(bodies, pose)
         self.keep_out = keep_out
+        if point is not None:
+            goal, self._goal_is_ball = point, False
+        else:
+            goal, omega = self._goal(pose, info, bodies, keep_out, now)
+            if goal is None:  # turn on the spot to look
+                return self._spin(omega)
+        at_ball = self._goal_is_ball
         t1 = time.perf_counter()
         waypoints = self._waypoints(pose, goal, keep_out, now)
         t2 = time.perf_counter()
-        mc = mpc.config
-        ref = sample_path(waypoints, float(pose[2]), mc.dt, mc.horizon, cfg.trajectory)
+        ref = self._reference(pose, est, waypoints, keep_out)
         t3 = time.perf_counter()
         sol = mpc.solve(pose, ref.x, ref.u, keep_out)
         t4 = time.perf_counter()
@@ -224,9 +285,10 @@ class DAVGMPCController(Controller):
         # Kick only at the ball: while searching, ``goal`` is a search point.
         kick = (
             cfg.kick
-            and target is not None
+            and at_ball
             and float(np.hypot(*(goal - pose[:2]))) < self._mapper.robot.radius + 0.3
         )
+        self._last_vx = float(u[0])
         action = self._mapper(float(u[0]), float(u[1]), float(u[2]), kick)
         t5 = time.perf_counter()
         ts = st.time_s
@@ -237,6 +299,66 @@ class DAVGMPCController(Controller):
         ts["total"] += t5 - t0
         st.timed_ticks += 1
         return action
+
+    def _spin(self, omega: float) -> np.ndarray:
+        self.solution = None  # no horizon this tick: do not draw the last one
+        self._last_vx = 0.0
+        return self._mapper(0.0, 0.0, omega)
+
+    def _reference(
+        self, pose: np.ndarray, est: dict[str, Any], waypoints: np.ndarray, keep_out: np.ndarray
+    ) -> Any:
+        """The timed reference over the MPC horizon; with the speed profile it starts at the
+        last commanded forward speed and is capped near bodies (``near_speed`` at a waypoint
+        on a keep-out boundary, rising linearly to no cap ``near_distance`` away from it)."""
+        cfg, traj = self.config, self._trajectory
+        mc = self.mpc.config  # type: ignore[union-attr]
+        if not traj.speed_profile:
+            return sample_path(waypoints, float(pose[2]), mc.dt, mc.horizon, traj)
+        # The last commanded forward speed, not the estimate: noise-free and deterministic, and
+        # the env's acceleration limit makes the robot follow it within a tick or two.
+        v0 = self._last_vx
+        caps = None
+        if len(keep_out) and cfg.near_speed < traj.max_speed:
+            d = np.hypot(
+                waypoints[:, None, 0] - keep_out[None, :, 0],
+                waypoints[:, None, 1] - keep_out[None, :, 1],
+            )
+            clear = np.clip((d - keep_out[None, :, 2]).min(axis=1) / cfg.near_distance, 0, 1)
+            caps = cfg.near_speed + (traj.max_speed - cfg.near_speed) * clear
+            caps[clear >= 1.0] = np.inf
+        return sample_path(
+            waypoints, float(pose[2]), mc.dt, mc.horizon, traj, start_speed=v0, speed_limits=caps
+        )
+
+    def _goal(
+        self,
+        pose: np.ndarray,
+        info: dict[str, Any],
+        bodies: np.ndarray,
+        keep_out: np.ndarray,
+        now: float,
+    ) -> tuple[np.ndarray | None, float]:
+        """Where to walk (``(xy, 0)``), or a turn on the spot (``(None, omega)``): the ball
+        estimate, else the search's next view. ``bodies`` (perceived and remembered) are the
+        occluders of the seen map and the lost-ball check."""
+        cfg, st = self.config, self.stats
+        est = info["estimate"]
+        target = info.get("target")
+        self._goal_is_ball = False
+        if cfg.search == "pattern":  # (a never-seen ball is handled in _act)
+            self._goal_is_ball = True
+            return np.asarray(target, dtype=float)[:2], 0.0
+        visible = bool(est.get("ball_visible", target is not None))
+        if target is not None and not self._lost.update(target, visible, pose, bodies):
+            self._searching = False
+            self._goal_is_ball = True
+            return np.asarray(target, dtype=float)[:2], 0.0
+        if not self._searching:  # a new search (first, or the ball has moved): a fresh map
+            self._active.reset()
+            self._searching = True
+        st.searching += 1
+        return self._active.step(pose, now, bodies, keep_out)
 
     def _waypoints(
         self, pose: np.ndarray, goal: np.ndarray, keep_out: np.ndarray, now: float

@@ -217,7 +217,7 @@ def test_mpc_failure_and_pipeline_exceptions_give_a_safe_stop_not_a_crash():
 
 
 def test_unknown_ball_means_searching_and_turning_at_the_search_point():
-    ctrl = agents.make("davg_lmpc")
+    ctrl = agents.make("davg_lmpc", search="pattern")
     far = make_info(-4.0, 0.0, 0.0, [], goal=None)
     ctrl.reset(0, far)
     a = ctrl.act(None, far)
@@ -230,7 +230,7 @@ def test_unknown_ball_means_searching_and_turning_at_the_search_point():
 
 
 def test_spinning_to_search_drops_the_stale_horizon_and_search_points_get_no_kick():
-    ctrl = DAVGMPCController(kick=True)
+    ctrl = DAVGMPCController(kick=True, search="pattern")
     near = make_info(0.45, 0.0, np.pi, [], goal=None)  # near the centre spot, not yet there
     ctrl.reset(0, near)
     a = ctrl.act(None, near)

@@ -114,3 +114,66 @@ def test_bad_input(kwargs: dict, name: str) -> None:
     args = {"waypoints": [[0, 0], [1, 0]], "start_heading": 0.0, "dt": 0.1, "n_steps": 5} | kwargs
     with pytest.raises(ValueError, match=name):
         sample_path(**args)
+
+
+# ------------------------------------------------------------------------------ speed profile
+PROFILE = TrajectoryConfig(speed_profile=True, max_speed=2.0, max_accel=1.5, lateral_speed=0.6)
+
+
+def test_profile_off_keeps_the_paper_timing_and_top_speed_names_the_mode() -> None:
+    wp = [[0, 0], [2, 0], [2, 1]]
+    plain = sample_path(wp, 0.0, 0.25, 20, TrajectoryConfig(1.2), start_speed=2.0)
+    same = sample_path(wp, 0.0, 0.25, 20, TrajectoryConfig(1.2))
+    np.testing.assert_array_equal(plain.x, same.x)  # the profile's arguments are ignored
+    assert TrajectoryConfig(1.2).top_speed == 1.2 and PROFILE.top_speed == 2.0
+    for name, bad in (("max_speed", 0.0), ("max_accel", -1.0), ("walk_turn", 4.0)):
+        with pytest.raises(ValueError, match=name):
+            TrajectoryConfig(speed_profile=True, **{name: bad})
+
+
+def test_profile_accelerates_to_top_speed_and_stops_at_the_goal() -> None:
+    dt = 0.05
+    ref = sample_path([[0, 0], [8, 0]], 0.0, dt, 200, PROFILE)
+    speed = ref.u[:, 0]
+    assert speed.max() == pytest.approx(2.0)
+    assert np.all(np.abs(np.diff(speed)) <= 1.5 * dt + 1e-9)  # |a| <= max_accel
+    assert ref.x[-1, 0] == pytest.approx(8.0) and speed[-1] == 0.0
+    assert np.all(np.diff(ref.x[:, 0]) >= -1e-12)  # never overshoots and comes back
+    # Time: two ramps of 4/3 s and 4/3 m each, then 16/3 m at 2 m/s.
+    assert path_duration([[0, 0], [8, 0]], 0.0, PROFILE) == pytest.approx(8 / 3 + 8 / 3)
+    moving = sample_path([[0, 0], [8, 0]], 0.0, dt, 4, PROFILE, start_speed=2.0)
+    np.testing.assert_allclose(moving.u[:, 0], 2.0)  # a walking robot keeps its speed
+
+
+def test_profile_slows_for_corners_by_their_turn_and_turns_sharp_ones_on_the_spot() -> None:
+    dt = 0.02
+
+    def corner_speed(angle: float) -> float:
+        wp = [[0, 0], [4, 0], [4 + 4 * math.cos(angle), 4 * math.sin(angle)]]
+        ref = sample_path(wp, 0.0, dt, 600, PROFILE, start_speed=2.0)
+        at = np.argmin(np.hypot(ref.x[:, 0] - 4.0, ref.x[:, 1]))
+        return float(np.hypot(*(ref.x[at + 1, :2] - ref.x[at, :2])) / dt)
+
+    gentle, medium, sharp = corner_speed(0.3), corner_speed(1.2), corner_speed(2.5)
+    assert gentle > medium > 0.5 and sharp < 0.1
+    assert medium <= 0.6 / math.sin(0.6) + 0.05  # the sideways part within lateral_speed
+    wp = np.array([[0, 0], [4, 0], [4, 4]], dtype=float)
+    ref = sample_path(wp, 0.0, dt, 600, PROFILE)
+    assert np.all(np.abs(ref.u[:, 2]) <= PROFILE.turn_rate + 1e-9)
+
+
+def test_profile_inputs_reproduce_states_and_caps_hold_at_waypoints() -> None:
+    rng = np.random.default_rng(11)
+    obstacles = np.column_stack(
+        [rng.uniform(-4, 4, 6), rng.uniform(-3, 3, 6), rng.uniform(0.3, 0.8, 6)]
+    )
+    path = DAVGPlanner(DAVGConfig(n_sides=10)).plan((-6, 0, 0.3), (6, 1, 0.0), obstacles)
+    for dt in (0.05, 0.25):
+        ref = sample_path(path.waypoints, 0.3, dt, 120, PROFILE, start_speed=1.0)
+        np.testing.assert_allclose(rollout(ref.x[0], ref.u, dt), ref.x, atol=1e-9)
+    wp = np.array([[0, 0], [3, 0], [6, 0]], dtype=float)
+    capped = sample_path(wp, 0.0, 0.02, 400, PROFILE, speed_limits=[np.inf, 0.8, np.inf])
+    near = np.abs(capped.x[:-1, 0] - 3.0) < 0.02
+    assert near.any() and np.all(capped.u[near, 0] <= math.sqrt(0.8**2 + 2 * 1.5 * 0.04))
+    with pytest.raises(ValueError, match="speed_limits"):
+        sample_path(wp, 0.0, 0.1, 5, PROFILE, speed_limits=[1.0, 1.0])
