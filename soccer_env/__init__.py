@@ -2,7 +2,8 @@
 
 ``soccer_env.parallel_env(**kwargs)`` / ``soccer_env.env(**kwargs)`` build the multi-agent envs;
 importing the package registers the single-agent Gymnasium ids ``soccer_env/GoToBall-v0`` and
-``soccer_env/Match-v0``.
+``soccer_env/Match-v0``, and ``soccer_env/GoToBallFamilies-v0`` (go-to-ball on a new instance of
+the generalisation benchmark's families every episode: :mod:`soccer_env.family_env`).
 """
 
 from __future__ import annotations
@@ -27,8 +28,12 @@ if "soccer_env/GoToBall-v0" not in gymnasium.registry:
     gymnasium.register(id="soccer_env/GoToBall-v0", entry_point="soccer_env.gym_envs:GoToBallEnv")
 if "soccer_env/Match-v0" not in gymnasium.registry:
     gymnasium.register(id="soccer_env/Match-v0", entry_point="soccer_env.gym_envs:MatchEnv")
+FAMILIES_GYM_ID = "soccer_env/GoToBallFamilies-v0"
+if FAMILIES_GYM_ID not in gymnasium.registry:
+    gymnasium.register(id=FAMILIES_GYM_ID, entry_point="soccer_env.family_env:GoToBallFamiliesEnv")
 
 __all__ = [
+    "FAMILIES_GYM_ID",
     "GYM_IDS",
     "EnvConfig",
     "FieldConfig",

@@ -12,14 +12,12 @@ from __future__ import annotations
 
 from typing import Any
 
-import gymnasium
 import numpy as np
 
-from soccer_env.scenarios.families import SPLITS, family_names, get_family, make_instance
+from soccer_env.family_env import GoToBallFamiliesEnv
+from soccer_env.scenarios.families import family_names, get_family
 
 PREFIX = "generalisation"
-#: instance indices drawn for training: large enough that no instance repeats in practice
-TRAIN_POOL = 2**31 - 1
 
 
 def parse_families(scenario: str) -> tuple[str, ...] | None:
@@ -37,8 +35,10 @@ def parse_families(scenario: str) -> tuple[str, ...] | None:
     return families
 
 
-class FamilyMixture(gymnasium.Env):
-    """One family instance per episode, from ``split``; the same spaces for every instance.
+class FamilyMixture(GoToBallFamiliesEnv):
+    """``soccer_env/GoToBallFamilies-v0`` for training: ``train`` or ``validation`` only (never
+    ``test``), an optional opponent tier override and :meth:`set_stage` for the curriculum, and
+    ``info["is_success"]`` at an episode's end (read by SB3's EvalCallback).
 
     :param families: family names drawn uniformly per episode.
     :param split: ``"train"`` (indices drawn from a pool of 2**31) or ``"validation"`` (indices
@@ -46,8 +46,6 @@ class FamilyMixture(gymnasium.Env):
     :param perception: the env's perception (``mixed`` instances carry their own, which wins).
     :param tier: if set, every scripted opponent's skill tier (the curriculum uses it).
     """
-
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 20}  # noqa: RUF012
 
     def __init__(
         self,
@@ -61,79 +59,40 @@ class FamilyMixture(gymnasium.Env):
         task: dict[str, Any] | None = None,
         pool: int | None = None,
     ) -> None:
-        if split not in SPLITS or split == "test":
+        if split not in ("train", "validation"):
             raise ValueError(f"split must be 'train' or 'validation' for training, got {split!r}")
-        if not families:
-            raise ValueError("families must name at least one family")
+        if env_id != "soccer_env/GoToBall-v0":
+            raise ValueError(
+                f"the families are go-to-ball scenes: env_id must be GoToBall-v0, got {env_id!r}"
+            )
         self.env_id = env_id
-        self.families = tuple(families)
-        self.split = split
-        self.pool = int(pool if pool is not None else (TRAIN_POOL if split == "train" else 50))
-        self.n_obs_bodies = n_obs_bodies
-        self.render_mode = render_mode
-        self.task = dict(task or {})
-        self._perception = perception
         self._tier = tier
-        self._current: gymnasium.Env | None = None
-        self.instance: str | None = None  # name of the current episode's scenario
-        probe = self._make(make_instance(self.families[0], split, 0))
-        self.observation_space = probe.observation_space
-        self.action_space = probe.action_space
-        probe.close()
+        kwargs: dict[str, Any] = {"perception": perception, "n_obs_bodies": n_obs_bodies}
+        if task:
+            kwargs["task"] = dict(task)
+        super().__init__(split, families, pool, render_mode, **kwargs)
 
-    def _make(self, scenario: Any) -> gymnasium.Env:
-        if self._tier is not None:
-            from agents.rl.envs import retier
+    def _scenario(self, scenario: Any) -> Any:
+        if self._tier is None:
+            return scenario
+        from agents.rl.envs import retier
 
-            scenario = retier(scenario, self._tier)
-        return gymnasium.make(
-            self.env_id,
-            scenario=scenario,
-            perception=self._perception,
-            n_obs_bodies=self.n_obs_bodies,
-            render_mode=self.render_mode,
-            disable_env_checker=True,
-            **({"task": dict(self.task)} if self.task else {}),
-        ).unwrapped
+        return retier(scenario, self._tier)
 
     def set_stage(self, tier: str | None = None, perception: Any = "keep") -> None:
         """Change the opponents' tier and/or the perception from the next episode on."""
         if tier is not None:
             self._tier = tier
         if perception != "keep":
-            self._perception = perception
+            self.env_kwargs["perception"] = perception
 
     def stage(self) -> dict[str, Any]:
-        return {"tier": self._tier, "perception": self._perception}
-
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
-        super().reset(seed=seed)
-        family = self.families[int(self.np_random.integers(len(self.families)))]
-        index = int(self.np_random.integers(self.pool))
-        scenario = make_instance(family, self.split, index)
-        if self._current is not None:
-            self._current.close()
-        self._current = self._make(scenario)
-        self.instance = scenario.name
-        obs, info = self._current.reset(seed=int(self.np_random.integers(2**31 - 1)))
-        return obs, info
+        return {"tier": self._tier, "perception": self.env_kwargs.get("perception")}
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        if self._current is None:
-            raise RuntimeError("call reset() before step()")
-        obs, rew, term, trunc, info = self._current.step(action)
+        obs, rew, term, trunc, info = super().step(action)
         if term or trunc:
             em = info.get("episode_metrics")
             if em is not None:
                 info["is_success"] = bool(em["success"])  # read by SB3's EvalCallback
         return obs, float(rew), bool(term), bool(trunc), info
-
-    def render(self) -> np.ndarray | None:
-        return None if self._current is None else self._current.render()
-
-    def close(self) -> None:
-        if self._current is not None:
-            self._current.close()
-            self._current = None

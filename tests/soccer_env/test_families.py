@@ -328,3 +328,21 @@ def test_the_env_rejects_a_ball_inside_a_person():
                 "humans": [{"position": [1.2, 0.0], "radius": 0.3}],
             },
         )
+
+
+def test_families_gym_env_passes_the_checker_and_replays_its_draws():
+    from gymnasium.utils.env_checker import check_env
+
+    env = gymnasium.make("soccer_env/GoToBallFamilies-v0", split="validation", perception=None)
+    check_env(env.unwrapped, skip_render_check=True)
+    names = []
+    for seed in (4, 4, 5):
+        env.reset(seed=seed)
+        names.append(env.unwrapped.instance)
+    assert names[0] == names[1] != names[2] and "-validation-" in names[0]
+    assert int(names[0].rsplit("-", 1)[1]) < 50  # the fixed evaluation pool
+    with pytest.raises(ValueError, match="Did you mean 'crowd'"):
+        gymnasium.make("soccer_env/GoToBallFamilies-v0", families=["crowds"])
+    with pytest.raises(ValueError, match="split must be one of"):
+        gymnasium.make("soccer_env/GoToBallFamilies-v0", split="tset")
+    env.close()
