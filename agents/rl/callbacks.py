@@ -37,10 +37,14 @@ class MetricsEvalCallback(EvalCallback):
             "time_to_ball": [],
             "success_rate": [],
             "mean_return": [],
+            "wall_time": [],  # s of training wall time at the evaluation, summed over resumes
         }
+        self._wall0 = time.perf_counter()
+        self._wall_offset = 0.0
 
     def _init_callback(self) -> None:
         super()._init_callback()
+        self._wall0 = time.perf_counter()  # learn() starts now
         if not (self.resume and self.log_path):
             return
         path = Path(self.log_path).with_suffix(".npz")  # np.savez appends the suffix
@@ -54,7 +58,14 @@ class MetricsEvalCallback(EvalCallback):
         mpath = path.with_name(METRICS_FILE)
         if mpath.exists():
             with np.load(mpath) as old:
-                self.metric_log = {k: [float(v) for v in old[k]] for k in self.metric_log}
+                n = len(old["timesteps"])
+                # Logs written before wall_time existed have NaN there.
+                self.metric_log = {
+                    k: [float(v) for v in old[k]] if k in old else [math.nan] * n
+                    for k in self.metric_log
+                }
+            walls = [w for w in self.metric_log["wall_time"] if math.isfinite(w)]
+            self._wall_offset = walls[-1] if walls else 0.0
 
     def _log_success_callback(self, locals_: dict[str, Any], globals_: dict[str, Any]) -> None:
         super()._log_success_callback(locals_, globals_)
@@ -81,6 +92,7 @@ class MetricsEvalCallback(EvalCallback):
                 ("time_to_ball", ttb_med),
                 ("success_rate", succ),
                 ("mean_return", float(self.last_mean_reward)),
+                ("wall_time", self._wall_offset + time.perf_counter() - self._wall0),
             ):
                 self.metric_log[key].append(value)
             self.logger.record("eval/collisions", coll)

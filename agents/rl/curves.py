@@ -25,7 +25,8 @@ PANELS = (
 
 def load_curves(model_dir: str | Path) -> dict[str, np.ndarray]:
     """The eval logs of one model folder as arrays keyed ``timesteps``, ``return``,
-    ``return_std`` and (if logged) ``success_rate``, ``collisions``, ``time_to_ball``."""
+    ``return_std`` and (if logged) ``success_rate``, ``collisions``, ``time_to_ball``,
+    ``wall_time`` (s of training at each evaluation)."""
     d = Path(model_dir)
     path = d / "evaluations.npz"
     if not path.exists():
@@ -39,8 +40,9 @@ def load_curves(model_dir: str | Path) -> dict[str, np.ndarray]:
     if mpath.exists():
         with np.load(mpath) as m:
             if len(m["timesteps"]) == len(out["timesteps"]):
-                for key in ("success_rate", "collisions", "time_to_ball"):
-                    out[key] = np.asarray(m[key], dtype=float)
+                for key in ("success_rate", "collisions", "time_to_ball", "wall_time"):
+                    if key in m:
+                        out[key] = np.asarray(m[key], dtype=float)
     return out
 
 

@@ -103,8 +103,9 @@ def test_eval_logs_and_curves(ppo_run, tmp_path):
     _, result = ppo_run
     c = load_curves(result.out_dir)
     assert list(c["timesteps"]) == [1024.0, 2048.0]
-    assert set(c) >= {"return", "success_rate", "collisions", "time_to_ball"}
+    assert set(c) >= {"return", "success_rate", "collisions", "time_to_ball", "wall_time"}
     assert np.all((c["success_rate"] >= 0) & (c["success_rate"] <= 1))
+    assert 0 < c["wall_time"][0] < c["wall_time"][1]  # training seconds at each evaluation
     paths = plot_learning_curves({"PPO": result.out_dir}, tmp_path / "fig")
     assert len(paths) == 4 and all(p.stat().st_size > 1000 for p in paths)
 
@@ -146,8 +147,10 @@ def test_resume_continues_step_count(tmp_path):
     assert result.resumed_from == ckpt[0]
     assert result.start_timesteps == 1024  # continues from the checkpoint, not from zero
     assert 2048 <= result.num_timesteps < 2048 + 512
-    evals = load_curves(result.out_dir)["timesteps"]
+    curves = load_curves(result.out_dir)
+    evals = curves["timesteps"]
     assert list(evals) == [512.0, 1024.0, 1536.0, 2048.0]  # the earlier curve is kept
+    assert np.all(np.diff(curves["wall_time"]) > 0)  # wall-clock continues across the resume
     saved = json.loads((result.out_dir / "config.json").read_text())
     assert saved["run"]["resumed_at"] == 1024
 
