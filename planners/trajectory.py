@@ -30,7 +30,8 @@ speeds), starting at ``start_speed``:
   ``walk_turn * min(1, start_speed / lateral_speed)`` of the first turn (a standing robot turns
   on the spot first, a walking one carries its speed; continuous in ``start_speed`` except
   where that angle meets the turn, where the start speed drops by at most ``lateral_speed``);
-* ``speed_limits`` caps the speed at given waypoints (e.g. near bodies), and the goal is reached
+* ``speed_limits`` caps the speed at given waypoints (e.g. near bodies), ``segment_limits``
+  along whole segments (e.g. the last stretch to a contested ball), and the goal is reached
   at rest (no overshoot).
 
 Positions are then quadratic in time within each phase (C1 along the path, except at on-the-spot
@@ -145,19 +146,15 @@ def path_duration(
     goal_heading: float | None = None,
     start_speed: float = 0.0,
     speed_limits: np.ndarray | None = None,
+    segment_limits: np.ndarray | None = None,
 ) -> float:
     """Time [s] to walk the whole path at the nominal speed, turning in place at the turn rate
     (with ``config.speed_profile``: along the profile, ``start_speed`` and ``speed_limits`` as
-    in :func:`sample_path`)."""
+    in :func:`sample_path`, and ``segment_limits``)."""
     cfg = config or TrajectoryConfig()
     if cfg.speed_profile:
         prof = _Profile(
-            _waypoints(waypoints),
-            _finite(start_heading, "start_heading"),
-            cfg,
-            _goal(goal_heading),
-            _speed(start_speed),
-            speed_limits,
+            waypoints, start_heading, cfg, goal_heading, start_speed, speed_limits, segment_limits
         )
         return prof.duration
     times, _ = path_knots(waypoints, start_heading, cfg, goal_heading)
@@ -174,6 +171,7 @@ def sample_path(
     elapsed: float = 0.0,
     start_speed: float = 0.0,
     speed_limits: np.ndarray | None = None,
+    segment_limits: np.ndarray | None = None,
 ) -> Reference:
     """Sample the timed path at ``elapsed + k·dt``, k = 0..n_steps (holds the goal after the end).
 
@@ -185,6 +183,7 @@ def sample_path(
     :param start_speed: profile only: forward speed at the start [m/s] (negative: 0).
     :param speed_limits: profile only: (m,) speed caps at the waypoints [m/s], > 0 (``inf``: no
         cap).
+    :param segment_limits: profile only: (m - 1,) speed caps along the segments [m/s], > 0.
     """
     dt = _finite(dt, "dt")
     if dt <= 0:
@@ -198,22 +197,96 @@ def sample_path(
     t = elapsed + dt * np.arange(n_steps + 1)
     if cfg.speed_profile:
         prof = _Profile(
-            _waypoints(waypoints),
-            _finite(start_heading, "start_heading"),
+            waypoints,
+            start_heading,
             cfg,
-            _goal(goal_heading),
-            _speed(start_speed),
+            goal_heading,
+            start_speed,
             speed_limits,
+            segment_limits,
             until=float(t[-1]),
         )
         x = prof.sample(t)
     else:
         times, poses = path_knots(waypoints, start_heading, cfg, goal_heading)
         x = np.column_stack([np.interp(t, times, poses[:, c]) for c in range(3)])
-    dx = np.diff(x, axis=0) / dt
-    c, s = np.cos(x[:-1, 2]), np.sin(x[:-1, 2])
-    u = np.column_stack([c * dx[:, 0] + s * dx[:, 1], -s * dx[:, 0] + c * dx[:, 1], dx[:, 2]])
+    dx = (x[1:] - x[:-1]) / dt
+    th = x[:-1, 2]
+    c, s = np.cos(th), np.sin(th)
+    u = np.empty_like(dx)
+    u[:, 0] = c * dx[:, 0] + s * dx[:, 1]
+    u[:, 1] = c * dx[:, 1] - s * dx[:, 0]
+    u[:, 2] = dx[:, 2]
     return Reference(t, x, u)
+
+
+def vertex_speeds(
+    pts: list[list[float]],
+    start_heading: float,
+    cfg: TrajectoryConfig,
+    start_speed: float,
+    caps: list[float],
+    seg_caps: list[float] | None = None,
+) -> tuple[list[list[float]], list[float], list[float], list[bool], list[float], list[float]]:
+    """The speed profile's vertex speeds (module docstring) in plain Python floats (a path has
+    a handful of vertices: numpy's per-call overhead would dominate).
+
+    :param pts: (m, 2) waypoints; a repeated waypoint is dropped.
+    :param caps: (m,) speed caps at the waypoints [m/s] (``inf``: none).
+    :param seg_caps: (m - 1,) speed caps along the segments [m/s] (None: none).
+    :returns: the kept waypoints (m', 2), segment lengths (n = m' - 1), the wrapped turn before
+        each segment [rad] (the first from ``start_heading``), whether it is turned on the spot,
+        the (n + 1) vertex speeds [m/s] after the forward and backward passes, and the (n)
+        segments' top speeds [m/s].
+    """
+    kept, kept_caps, length, phi, top = [pts[0]], [caps[0]], [], [], []
+    seg_caps = [math.inf] * (len(pts) - 1) if seg_caps is None else seg_caps
+    for q, cap, seg_cap in zip(pts[1:], caps[1:], seg_caps, strict=True):
+        p = kept[-1]
+        dx, dy = q[0] - p[0], q[1] - p[1]
+        seg_length = math.hypot(dx, dy)
+        if seg_length > 0.0:
+            kept.append(q)
+            kept_caps.append(cap)
+            length.append(seg_length)
+            phi.append(math.atan2(dy, dx))
+            top.append(min(cfg.max_speed, seg_cap))
+    n = len(length)
+    two_pi, lat, walk = 2.0 * math.pi, cfg.lateral_speed, cfg.walk_turn
+    w, a, vmax = cfg.turn_rate, cfg.max_accel, cfg.max_speed
+    turns, in_place = [], []
+    v = [min(vmax, c) for c in kept_caps]
+    for i, seg_top in enumerate(top):  # a vertex is on both its segments
+        v[i], v[i + 1] = min(v[i], seg_top), min(v[i + 1], seg_top)
+    prev = start_heading
+    for i in range(n):
+        turn = (phi[i] - prev + math.pi) % two_pi - math.pi  # wrapped to [-pi, pi)
+        prev = phi[i]
+        mag = abs(turn)
+        turns.append(turn)
+        if i == 0:  # the start: the slower the robot, the less of the first turn it walks
+            in_place.append(mag > walk * min(1.0, start_speed / lat))
+        else:
+            in_place.append(mag > walk)
+        if in_place[i]:
+            v[i] = 0.0
+            continue
+        if mag > 0.0:
+            half_sin = math.sin(0.5 * mag)
+            if half_sin > 0.0:
+                v[i] = min(v[i], lat / half_sin)
+            v[i] = min(v[i], w * min(length[i], length[i - 1] if i else length[0]) / mag)
+        if i == 0:
+            # At the start the robot moves along its heading: the reference sets off along the
+            # first segment at the part of that speed its lateral limit allows.
+            sin0 = abs(math.sin(turn))
+            v[0] = min(v[0], start_speed if sin0 == 0.0 else min(start_speed, lat / sin0))
+    v[n] = 0.0  # at rest at the goal
+    for i in range(1, n + 1):  # forward: reachable from the previous vertex
+        v[i] = min(v[i], math.sqrt(v[i - 1] ** 2 + 2 * a * length[i - 1]))
+    for i in range(n - 1, -1, -1):  # backward: can stop in time for the next one
+        v[i] = min(v[i], math.sqrt(v[i + 1] ** 2 + 2 * a * length[i]))
+    return kept, length, turns, in_place, v, top
 
 
 class _Profile:
@@ -222,59 +295,38 @@ class _Profile:
 
     def __init__(
         self,
-        pts: np.ndarray,
-        start_heading: float,
+        waypoints: object,
+        start_heading: object,
         cfg: TrajectoryConfig,
         goal_heading: float | None,
-        start_speed: float,
+        start_speed: object,
         speed_limits: np.ndarray | None,
+        segment_limits: np.ndarray | None = None,
         until: float = math.inf,
     ) -> None:
         """``until``: only the pieces up to this time [s] are needed (the sampled horizon):
         later segments are not timed (their vertex speeds still bound the earlier ones)."""
-        caps = np.full(len(pts), np.inf)
-        if speed_limits is not None:
-            caps = np.asarray(speed_limits, dtype=float).reshape(-1)
-            if caps.shape != (len(pts),) or np.isnan(caps).any() or (caps <= 0).any():
-                raise ValueError(
-                    f"speed_limits must be ({len(pts)},) speeds > 0 m/s, got {speed_limits!r}"
-                )
-        d = np.diff(pts, axis=0)
-        length = np.hypot(d[:, 0], d[:, 1])
-        keep = length > 0.0
-        vertex = np.concatenate(([True], keep))  # a repeated waypoint is dropped
-        self.pts, caps = pts[vertex], caps[vertex]
-        seg, length = d[keep], length[keep]
-        self.s_knots = np.concatenate(([0.0], np.cumsum(length)))
+        pts = _waypoints(waypoints)
+        start_heading = _finite(start_heading, "start_heading")
+        goal_heading = None if goal_heading is None else _finite(goal_heading, "goal_heading")
+        start_speed = max(0.0, _finite(start_speed, "start_speed"))
+        m = len(pts)
+        cap_list = _limits(speed_limits, m, "speed_limits") or [math.inf] * m
+        pts_kept, length, turns, in_place, v, top = vertex_speeds(
+            pts.tolist(),
+            start_heading,
+            cfg,
+            start_speed,
+            cap_list,
+            _limits(segment_limits, m - 1, "segment_limits"),
+        )
+        self.pts = np.asarray(pts_kept)
+        s_knots = [0.0]
+        for seg_length in length:
+            s_knots.append(s_knots[-1] + seg_length)
+        self.s_knots = np.asarray(s_knots)
         n = len(length)
-        phi = np.arctan2(seg[:, 1], seg[:, 0])
-        turn = np.remainder(np.diff(np.concatenate(([start_heading], phi))) + np.pi, 2 * np.pi)
-        turn -= np.pi  # (n,) wrapped turn before each segment
-        w, a, vmax = cfg.turn_rate, cfg.max_accel, cfg.max_speed
-        in_place = np.abs(turn) > cfg.walk_turn
-        if n:  # the start: the slower the robot, the less of the first turn it walks
-            walkable = cfg.walk_turn * min(1.0, start_speed / cfg.lateral_speed)
-            in_place[0] = abs(turn[0]) > walkable
-        half_sin = np.sin(0.5 * np.abs(turn))
-        v = np.minimum(np.full(n + 1, vmax), caps)
-        with np.errstate(divide="ignore"):
-            lateral = cfg.lateral_speed / half_sin
-            fit = w * np.minimum(length, np.concatenate((length[:1], length[:-1]))) / np.abs(turn)
-        v[:n] = np.minimum(v[:n], np.minimum(lateral, fit))
-        # At the start the robot moves along its heading: the reference sets off along the first
-        # segment at the part of that speed its lateral limit allows.
-        with np.errstate(divide="ignore"):
-            start = min(start_speed, cfg.lateral_speed / abs(np.sin(turn[0]))) if n else 0.0
-        v[0] = min(v[0], start)
-        v[:n][in_place] = 0.0
-        v[n] = 0.0  # at rest at the goal
-        # Python floats for the per-vertex loops (numpy scalars cost ~10x per operation).
-        v, length, s_knots = v.tolist(), length.tolist(), self.s_knots.tolist()
-        turns, in_place = turn.tolist(), in_place.tolist()
-        for i in range(1, n + 1):  # forward: reachable from the previous vertex
-            v[i] = min(v[i], math.sqrt(v[i - 1] ** 2 + 2 * a * length[i - 1]))
-        for i in range(n - 1, -1, -1):  # backward: can stop in time for the next one
-            v[i] = min(v[i], math.sqrt(v[i + 1] ** 2 + 2 * a * length[i]))
+        w, a = cfg.turn_rate, cfg.max_accel
         # Pieces of constant acceleration: start time, arc length, speed, acceleration.
         pt, ps, pv, pa = [0.0], [0.0], [0.0], [0.0]
         t = 0.0
@@ -301,7 +353,7 @@ class _Profile:
                 else:  # through the corner: centred on it (from the start: now)
                     ramp(t - (0.5 * abs(turns[i]) / w if i else 0.0), turns[i])
             v0, v1, s0 = v[i], v[i + 1], s_knots[i]
-            peak = min(vmax, math.sqrt(max(0.0, a * length[i] + 0.5 * (v0 * v0 + v1 * v1))))
+            peak = min(top[i], math.sqrt(max(0.0, a * length[i] + 0.5 * (v0 * v0 + v1 * v1))))
             peak = max(peak, v0, v1)
             d_acc = (peak * peak - v0 * v0) / (2 * a)
             d_dec = (peak * peak - v1 * v1) / (2 * a)
@@ -337,17 +389,20 @@ class _Profile:
         s = np.minimum(s, self.s_knots[-1])
         if k.size and self.complete:  # in the last piece (at rest at the goal) s stays put
             s = np.where(k == len(self.pt) - 1, self.s_knots[-1], s)
-        x = np.interp(s, self.s_knots, self.pts[:, 0])
-        y = np.interp(s, self.s_knots, self.pts[:, 1])
-        return np.column_stack((x, y, np.interp(t, self.kt, self.kth)))
+        out = np.empty((len(t), 3))
+        out[:, 0] = np.interp(s, self.s_knots, self.pts[:, 0])
+        out[:, 1] = np.interp(s, self.s_knots, self.pts[:, 1])
+        out[:, 2] = np.interp(t, self.kt, self.kth)
+        return out
 
 
-def _goal(goal_heading: float | None) -> float | None:
-    return None if goal_heading is None else _finite(goal_heading, "goal_heading")
-
-
-def _speed(value: object) -> float:
-    return max(0.0, _finite(value, "start_speed"))
+def _limits(value: object, n: int, name: str) -> list[float] | None:
+    if value is None:
+        return None
+    out = np.asarray(value, dtype=float).ravel().tolist()
+    if len(out) != n or not all(c > 0.0 for c in out):  # NaN fails too
+        raise ValueError(f"{name} must be ({n},) speeds > 0 m/s, got {value!r}")
+    return out
 
 
 def _finite(value: object, name: str) -> float:

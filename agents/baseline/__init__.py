@@ -10,12 +10,13 @@ Usage::
 """
 
 from agents.baseline.actions import ActionMapper, robot_config_from_info
-from agents.baseline.config import MPC_KINDS, REPLAN_POLICIES, BaselineConfig
+from agents.baseline.config import MPC_KINDS, OLD_BASELINE, REPLAN_POLICIES, BaselineConfig
 from agents.baseline.controller import ControllerStats, DAVGMPCController
 from agents.baseline.obstacles import ObstacleConverter, ObstacleMemory
 
 __all__ = [
     "MPC_KINDS",
+    "OLD_BASELINE",
     "REPLAN_POLICIES",
     "ActionMapper",
     "BaselineConfig",

@@ -50,6 +50,9 @@ class SearchParams:
     :ivar inset: view positions stay this far inside the lines [m], >= 0.
     :ivar mark_every: mark the map on every this many ticks, >= 1 (2 halves the cost; at 20 Hz
         and 2 rad/s a sweep still keeps each cell in view for ~7 marks).
+    :ivar occlusion: a view pose's gain counts only the unseen cells not in the shadow of a
+        known body (perceived or remembered) as seen from that pose; off: every unseen cell in
+        its wedge (a view behind a body scores as if the body were not there).
     """
 
     speed: float = 1.2
@@ -63,6 +66,7 @@ class SearchParams:
     arrive: float = 0.3
     inset: float = 0.5
     mark_every: int = 2
+    occlusion: bool = False
 
 
 TURN_STEP = math.pi / 4  # rad, granularity of the on-the-spot turn candidates
@@ -86,6 +90,7 @@ class ActiveSearch:
         gx, gy = np.meshgrid(xs, ys, indexing="ij")
         pts = np.column_stack((gx.ravel(), gy.ravel()))
         heads = wrap_angle(2.0 * np.pi * np.arange(p.n_headings) / p.n_headings)
+        self._positions = pts  # (p, 2): candidate c stands at position c // n_headings
         #: (c, 3) candidate view poses (x, y, heading).
         self.candidates = np.column_stack(
             (np.repeat(pts, len(heads), axis=0), np.tile(heads, len(pts)))
@@ -196,7 +201,55 @@ class ActiveSearch:
             k = np.asarray(keep_out, dtype=float).reshape(-1, 3)
             d2 = (cand[:, None, 0] - k[None, :, 0]) ** 2 + (cand[:, None, 1] - k[None, :, 1]) ** 2
             view_score[(d2 < k[None, :, 2] ** 2).any(axis=1)] = 0.0
+        if p.occlusion and occluders is not None and len(occluders):
+            view_score = self._occlude(view_score, unseen, occluders)
         return turn_score, view_score
+
+    def _occlude(
+        self, view_score: np.ndarray, unseen: np.ndarray, occluders: np.ndarray
+    ) -> np.ndarray:
+        """The view scores with occlusion, by branch and bound over the view positions:
+        occlusion only lowers a score, so positions are scored in the order of their best
+        unoccluded score until none left can beat the best occluded one (the current goal's
+        position is always scored, for the hysteresis). Positions left unscored keep their
+        unoccluded score, which is no higher than the best: the choice is exact."""
+        n_head = self.params.n_headings
+        bound = view_score.reshape(-1, n_head).max(axis=1)  # (p,)
+        order = np.argsort(-bound, kind="stable")
+        if self.goal is not None:
+            mine = self.goal // n_head
+            order = np.concatenate(([mine], order[order != mine]))
+        out = view_score.copy()
+        scale = np.divide(
+            view_score,
+            self._views @ unseen.astype(np.float32),
+            where=view_score > 0,
+            out=np.zeros_like(view_score),
+        )  # score per unseen cell in view
+        best, batch = 0.0, 4
+        for start in range(0, len(order), batch):
+            pos = order[start : start + batch]
+            if start and bound[pos].max() <= best:
+                break
+            rows = (pos[:, None] * n_head + np.arange(n_head)).ravel()
+            out[rows] = self._occluded_gains(unseen, occluders, pos).ravel() * scale[rows]
+            best = max(best, float(out[rows].max()))
+        return out
+
+    def _occluded_gains(
+        self, unseen: np.ndarray, occluders: np.ndarray, positions: np.ndarray | None = None
+    ) -> np.ndarray:
+        """(p, n_headings) unseen cells in the wedges at the view ``positions`` (indices; None:
+        all) that no body hides from there."""
+        pos = np.arange(len(self._positions)) if positions is None else np.asarray(positions)
+        n_head = self.params.n_headings
+        idx = np.flatnonzero(unseen)
+        if not len(idx):
+            return np.zeros((len(pos), n_head))
+        hidden = shadowed_from(self.map.centres[idx], self._positions[pos], occluders)  # (p, u)
+        open_ = (~hidden).astype(np.float32)
+        views = self._views.reshape(-1, n_head, self._views.shape[1])[pos][:, :, idx]
+        return np.einsum("phu,pu->ph", views, open_)
 
     def _choose(
         self,
@@ -276,6 +329,23 @@ class LostBall:
                 self.refuted = xy.copy()
                 return True
         return False
+
+
+def shadowed_from(points: np.ndarray, origins: np.ndarray, bodies: np.ndarray) -> np.ndarray:
+    """(o, n) which ``points`` (n, 2) are hidden from each of ``origins`` (o, 2) by one of
+    ``bodies`` (k, 3): :func:`~agents.baseline.seen_map.shadowed` for many origins at once."""
+    b = np.asarray(bodies, dtype=float).reshape(-1, 3)
+    b = b[np.isfinite(b).all(axis=1)]
+    if not len(b):
+        return np.zeros((len(origins), len(points)), dtype=bool)
+    rel_p = points[None, :, :] - origins[:, None, :]  # (o, n, 2)
+    rel_b = b[None, :, :2] - origins[:, None, :]  # (o, k, 2)
+    d_p = np.hypot(rel_p[..., 0], rel_p[..., 1])  # (o, n)
+    d_b = np.hypot(rel_b[..., 0], rel_b[..., 1])  # (o, k)
+    edge = np.sqrt(np.maximum(d_b * d_b - b[None, :, 2] ** 2, 0.0))
+    dot = np.einsum("onj,okj->onk", rel_p, rel_b)
+    hidden = (dot > d_p[..., None] * edge[:, None, :]) & (d_b[:, None, :] < d_p[..., None])
+    return hidden.any(axis=2)
 
 
 def _best(scores: np.ndarray) -> tuple[int, float]:

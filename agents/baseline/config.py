@@ -25,6 +25,21 @@ class BaselineConfig:
 
     :ivar mpc_kind: ``"linear"`` (LMPC, section III-C) or ``"nonlinear"`` (NMPC, III-B).
     :ivar margin: added to ``body radius + robot radius`` for the MPC keep-out circles [m], >= 0.
+        The default 0.10 is the old blanket margin. What the default perception gets wrong
+        about a body's place relative to the robot, per axis (1 sigma, range rho in m):
+        detection noise 0.03 + 0.02 rho; the heading estimate's sway (0.04 rad amplitude, 0.028
+        rad RMS) turns the whole view, moving a body sideways by 0.028 rho; the position
+        estimate's lateral sway (0.03 m amplitude, 0.021 m RMS) and white noise (0.01 m) move
+        the robot against a body it no longer sees, 0.023 m together. (A 1-step latency shifts
+        the robot and a body seen in the same tick alike; its 0.1 m at 2 m/s is along the
+        motion, not across a gap.) sigma(rho) = sqrt((0.03 + 0.02 rho)^2 + (0.028 rho)^2 +
+        0.023^2) is 0.038 m at 0, 0.062 at 1 m, 0.093 at 2 m: about 0.038 + 0.03 rho.
+        ``margin`` + ``margin_per_m * rho`` = 1.5 sigma (one-sided 7 % per independent tick;
+        the robot's motion averages several ticks of white detection noise) gives 0.055 +
+        0.045 rho: a body beside the robot at a gap (rho ~0.7 m, last seen at that range as
+        it left the 90 degree view) gets ~0.09 m, one 3 m ahead 0.19 m.
+    :ivar margin_per_m: added to ``margin`` per metre of range to the body's centre [m/m],
+        >= 0 (0: the old blanket margin; 0.045 with ``margin`` 0.055: see ``margin``).
     :ivar plan_inflation: extra radius DAVG plans around on top of the keep-out circle [m], >= 0:
         keeps the reference off the MPC constraint boundary so the slack stays unused when
         tracking is good.
@@ -60,40 +75,62 @@ class BaselineConfig:
         better, >= 0.
     :ivar search_period: active: re-choose the view at least this often [s], > 0 (the map
         grows as the robot walks).
+    :ivar search_occlusion: active: score a view pose by the unseen cells the known bodies do
+        not hide from it (off: the whole wedge, bodies ignored).
     :ivar search_turn_rate: active: turn rate on the spot while scanning [rad/s], > 0; ``None``:
         the robot's ``omega_max``.
     :ivar memory: how long bodies that left the camera's view stay obstacles [s], >= 0 (0: off);
         see :class:`agents.baseline.obstacles.ObstacleMemory`.
+    :ivar memory_moving: how long bodies seen moving stay obstacles once out of view [s],
+        >= 0 (at most ``memory``).
+    :ivar memory_predict: remembered bodies move on at their last perceived velocity
+        (constant velocity), so an opponent running beside the robot, out of the camera's
+        view, stays where it is rather than where it was.
     :ivar camera_fov: the camera's full field of view, for the memory [rad], in (0, 2 pi];
         ``None``: the env's, from ``info["robot"]["camera"]`` (90 degrees if the info has none).
         The memory forgets a body whose place is in view within ``min(obstacle_range, camera
         max_range)`` but undetected.
     :ivar kick: request a kick when at the ball.
-    :ivar trajectory: the reference timing (:mod:`planners.trajectory`); by default the
-        paper's constant ``nominal_speed`` (1.2 m/s) with turns on the spot; with
-        ``speed_profile=True`` a profile whose ``max_speed``, ``max_accel`` and
-        ``lateral_speed`` are capped at the robot's ``vx_max``, ``ax_max`` and ``vy_max``.
-        The defaults (``search="pattern"``, no profile) are the measured baseline of
-        docs/results.md; the active search and the profile are options until they are tuned on
-        the validation split without raising the library's collisions (issue 12).
+    :ivar trajectory: the reference timing (:mod:`planners.trajectory`): by default the speed
+        profile, whose ``max_speed``, ``max_accel`` and ``lateral_speed`` are capped at the
+        robot's ``vx_max``, ``ax_max`` and ``vy_max``; ``speed_profile=False`` gives the paper's
+        constant ``nominal_speed`` (1.2 m/s) with turns on the spot. The defaults (active search
+        with occlusion, the profile, the contested-ball cap) were chosen on the validation
+        split (8 families x 10 instances) and the library (6 scenes x 10 episodes): success
+        0.84 -> 0.96 and 1.00 -> 1.00, collisions 0.49 -> 0.28 and 0.18 -> 0.25 per episode
+        (inside the old library CI [0.08, 0.33]), median time to the ball 10.4 -> 6.0 s and
+        10.4 -> 8.6 s. The old baseline (docs/results.md before issue 12) is
+        ``search="pattern"``, ``search_occlusion=False``,
+        ``trajectory=TrajectoryConfig(nominal_speed=1.2, turn_rate=1.5)``,
+        ``contest_distance=0`` (:data:`OLD_BASELINE`).
     :ivar near_speed: speed profile: the reference's cap at a waypoint on a keep-out boundary
         [m/s], > 0 (1.2: the old constant speed, with which the library's collisions were
         measured); the cap rises linearly to none at ``near_distance``.
     :ivar near_distance: speed profile: clearance from the keep-out circles beyond which a
         waypoint is not capped [m], > 0.
+    :ivar moving_lookahead: speed profile: a body's clearance counts ``speed * moving_lookahead``
+        less [s], >= 0 (its perceived speed, world frame; a remembered body keeps its last): a
+        body walking toward the path closes ``near_distance`` in this time, so the cap starts
+        that much earlier (0: moving bodies are capped like standing ones).
+    :ivar contest_distance: speed profile: when the goal is the ball and a keep-out circle
+        comes within this of it, the last ``contest_distance`` of the path to it is walked at
+        ``contest_speed`` at most [m], >= 0 (0: off). Opponents at the ball move with it and
+        into the robot's way; arriving slower leaves the MPC time to keep out of them.
+    :ivar contest_speed: speed profile: the cap of that last stretch [m/s], > 0.
     :ivar mpc: the tracker's settings; ``None``: defaults with ``max_obstacles`` 4 (LMPC) or 8
         (NMPC) nearest keep-out circles as the MPC's collision constraints.
     """
 
     mpc_kind: str = "linear"
     margin: float = 0.10  # m
+    margin_per_m: float = 0.0  # m/m
     plan_inflation: float = 0.05  # m
     obstacle_range: float = 6.0  # m
     replan: str = "every_tick"
     goal_tolerance: float = 0.15  # m
     deviation_tolerance: float = 0.25  # m
     max_path_age: float = 0.5  # s
-    search: str = "pattern"
+    search: str = "active"
     search_points: tuple[tuple[float, float], ...] = SEARCH_POINTS  # m
     search_omega: float = 1.5  # rad/s
     search_cell: float = 0.5  # m
@@ -105,16 +142,24 @@ class BaselineConfig:
     search_overhead: float = 0.5  # s
     search_hysteresis: float = 0.25
     search_period: float = 0.5  # s
+    search_occlusion: bool = True
     search_turn_rate: float | None = None  # rad/s; None: info["robot"]["limits"]["omega_max"]
     memory: float = 3.0  # s
+    memory_moving: float = 0.5  # s
+    memory_predict: bool = False
     camera_fov: float | None = None  # rad; None: info["robot"]["camera"]["fov"]
     kick: bool = False
     davg: DAVGConfig = field(default_factory=lambda: DAVGConfig(n_sides=10, turn_weight=0.5))
     trajectory: TrajectoryConfig = field(
-        default_factory=lambda: TrajectoryConfig(nominal_speed=1.2, turn_rate=1.5)
+        default_factory=lambda: TrajectoryConfig(
+            nominal_speed=1.2, turn_rate=1.5, speed_profile=True
+        )
     )
     near_speed: float = 1.2  # m/s
     near_distance: float = 0.5  # m
+    moving_lookahead: float = 0.0  # s
+    contest_distance: float = 1.0  # m
+    contest_speed: float = 0.6  # m/s
     # None: MPCConfig(max_obstacles=4) for the LMPC, 8 for the NMPC. The LMPC's 4 nearest
     # keep-out circles are its collision constraints (DAVG plans around all of them): on the
     # 840-episode report its records were identical to 8 slots, and with 8 perceived bodies its
@@ -135,6 +180,7 @@ class BaselineConfig:
                 raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
         for name, lo_open in (
             ("margin", False),
+            ("margin_per_m", False),
             ("plan_inflation", False),
             ("search_omega", True),
             ("search_cell", True),
@@ -145,12 +191,16 @@ class BaselineConfig:
             ("search_hysteresis", False),
             ("search_period", True),
             ("memory", False),
+            ("memory_moving", False),
             ("obstacle_range", True),
             ("goal_tolerance", True),
             ("deviation_tolerance", True),
             ("max_path_age", True),
             ("near_speed", True),
             ("near_distance", True),
+            ("moving_lookahead", False),
+            ("contest_distance", False),
+            ("contest_speed", True),
         ):
             v = getattr(self, name)
             if not _number(v) or (v <= 0 if lo_open else v < 0):
@@ -172,6 +222,10 @@ class BaselineConfig:
         if not ok:
             raise ValueError(f"search_points must be finite (x, y) pairs [m], got {sp!r}")
         object.__setattr__(self, "search_points", tuple((float(x), float(y)) for x, y in sp))
+        if not isinstance(self.search_occlusion, bool):
+            raise ValueError(f"search_occlusion must be a bool, got {self.search_occlusion!r}")
+        if not isinstance(self.memory_predict, bool):
+            raise ValueError(f"memory_predict must be a bool, got {self.memory_predict!r}")
         if not isinstance(self.kick, bool):
             raise ValueError(f"kick must be a bool, got {self.kick!r}")
         if self.mpc is not None and not isinstance(self.mpc, MPCConfig):
@@ -194,3 +248,13 @@ class BaselineConfig:
 
 def _number(v: object) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+#: The settings of the baseline before issue 12 (docs/results.md up to then): the fixed search
+#: pattern and the paper's constant 1.2 m/s reference. ``BaselineConfig(**OLD_BASELINE)``.
+OLD_BASELINE = {
+    "search": "pattern",
+    "search_occlusion": False,
+    "trajectory": TrajectoryConfig(nominal_speed=1.2, turn_rate=1.5),
+    "contest_distance": 0.0,
+}

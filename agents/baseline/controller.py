@@ -23,6 +23,15 @@ and the MPC's slack absorbs the violated rows, so no mode switch happens and the
 continuously with the estimate (``tests/agents/test_baseline.py`` sweeps the estimate across a
 circle boundary and bounds the command's change per step).
 
+Issue 12: by default the search is active and occlusion-aware (``search="active"``,
+``search_occlusion``), the reference is the speed profile (``TrajectoryConfig(speed_profile=
+True)``) capped near bodies and on the last stretch to a contested ball (``contest_distance``);
+``BaselineConfig(**OLD_BASELINE)`` is the baseline before it, bit-identically. Options, off:
+caps earlier for moving bodies (``moving_lookahead``), a range-dependent margin
+(``margin_per_m``), a constant-velocity memory of bodies out of view (``memory_predict``,
+``memory_moving``). The goal choice lives in
+:mod:`agents.baseline.goal`, the reference timing in :mod:`agents.baseline.reference`.
+
 Never raises inside :meth:`act`: a planner exception, an MPC ``FAILED`` status or a non-finite
 command give the safe fallback (the MPC's own shifted-previous-inputs fallback, else a stop).
 """
@@ -38,25 +47,15 @@ import numpy as np
 
 from agents.base import Controller
 from agents.baseline.actions import ActionMapper
-from agents.baseline.active_search import ActiveSearch, LostBall, SearchParams
 from agents.baseline.config import BaselineConfig
+from agents.baseline.goal import GoalChooser, camera_of
 from agents.baseline.obstacles import ObstacleConverter, ObstacleMemory
-from agents.baseline.replan import project_on_polyline, segments_clear
-from agents.baseline.search import SearchPattern
-from agents.baseline.seen_map import SeenMap
+from agents.baseline.reference import robot_trajectory, timed_reference
+from agents.baseline.replan import MIN_FIRST_SEGMENT, kept_path, trim_start
 from planners.davg import DAVGPlanner
 from planners.mpc import LinearMPC, MPCSolution, NonlinearMPC
-from planners.trajectory import TrajectoryConfig, sample_path
-from soccer_env.config import FieldConfig
-from soccer_env.perception import PerceptionConfig
 
-# A first segment shorter than this (the robot standing on a polygon vertex) has an arbitrary
-# direction; the timed reference would turn in place toward it on every replan and the robot
-# could chase that turn forever. Dropping the vertex cuts the corner by at most this much [m].
-MIN_FIRST_SEGMENT = 0.15
-# (full field of view [rad], range [m]) assumed when info["robot"] has no "camera": the
-# perception's default camera.
-DEFAULT_CAMERA = (PerceptionConfig().fov, PerceptionConfig().max_range)
+__all__ = ["ControllerStats", "DAVGMPCController"]
 
 STAGES = ("obstacles", "davg", "trajectory", "mpc", "total")
 
@@ -115,77 +114,37 @@ class DAVGMPCController(Controller):
                 raise ValueError(f"unknown baseline option {bad[0]!r}; valid: {sorted(names)}")
             cfg = dataclasses.replace(cfg, **overrides)
         self.config = cfg
-        self._search = SearchPattern(cfg.search_points, cfg.search_omega)
+        self._goals = GoalChooser(cfg)
         davg = dataclasses.replace(cfg.davg, inflation=cfg.davg.inflation + cfg.plan_inflation)
         self.planner = DAVGPlanner(davg)
         self.mpc: LinearMPC | NonlinearMPC | None = None
         self._mpc_bounds: tuple[Any, Any] | None = None
         self.stats = ControllerStats()
         self._mapper = ActionMapper(None)
-        self._obstacles = ObstacleConverter(0.3, cfg.margin, cfg.obstacle_range)
+        self._obstacles = ObstacleConverter(0.3, cfg.margin, cfg.obstacle_range, cfg.margin_per_m)
         self._memory = self._make_memory(None)
-        self._trajectory = self._robot_trajectory()
+        self._trajectory = robot_trajectory(cfg.trajectory, self._mapper.robot)
         self._make_search(None)
         self._clear_episode()
 
-    def _camera(self, robot: Any) -> tuple[float, float]:
-        """(full field of view [rad], range [m]) of the env's camera (``info["robot"]["camera"]``;
-        the perception's default camera when the info has none); ``config.camera_fov``
-        overrides the field of view."""
-        camera = robot.get("camera") if isinstance(robot, dict) else None
-        fov, max_range = DEFAULT_CAMERA
-        if isinstance(camera, dict):
-            fov = float(camera.get("fov", fov))
-            max_range = float(camera.get("max_range", max_range))
-        if self.config.camera_fov is not None:
-            fov = self.config.camera_fov
-        return fov, max_range
-
     def _make_memory(self, robot: Any) -> ObstacleMemory:
-        """The obstacle memory for the env's camera (see :meth:`_camera`)."""
+        """The obstacle memory for the env's camera (``config.camera_fov`` overrides its field
+        of view)."""
         cfg = self.config
-        fov, max_range = self._camera(robot)
-        return ObstacleMemory(cfg.memory, fov, min(cfg.obstacle_range, max_range))
-
-    def _robot_trajectory(self) -> TrajectoryConfig:
-        """``config.trajectory`` with the profile's speed, acceleration and lateral speed within
-        the robot's ``vx_max``, ``ax_max`` and ``vy_max``."""
-        t, r = self.config.trajectory, self._mapper.robot
-        return dataclasses.replace(
-            t,
-            max_speed=min(t.max_speed, r.vx_max),
-            max_accel=min(t.max_accel, r.ax_max),
-            lateral_speed=min(t.lateral_speed, r.vy_max),
+        fov, max_range = camera_of(robot, cfg.camera_fov)
+        return ObstacleMemory(
+            cfg.memory,
+            fov,
+            min(cfg.obstacle_range, max_range),
+            moving_horizon=cfg.memory_moving,
+            predict=cfg.memory_predict,
         )
 
     def _make_search(self, robot: Any) -> None:
-        """The active search and lost-ball check for the env's camera and the robot's limits:
-        cells count as looked at inside the camera's view shrunk by ``search_edge`` per side
-        and ``search_range_margin``."""
-        cfg = self.config
-        fov, max_range = self._camera(robot)
-        fov = max(1e-3, fov - 2.0 * cfg.search_edge)
-        view_range = max(0.1, max_range - cfg.search_range_margin)
         r = self._mapper.robot
-        field = FieldConfig()
-        seen = SeenMap(
-            field.length, field.width, cfg.search_cell, fov, view_range, cfg.search_looks
+        self._goals.setup(
+            robot, self._trajectory.top_speed, self._trajectory.turn_rate, r.omega_max
         )
-        params = SearchParams(
-            speed=self._trajectory.top_speed,
-            walk_turn_rate=min(r.omega_max, self._trajectory.turn_rate),
-            turn_rate=min(r.omega_max, cfg.search_turn_rate or r.omega_max),
-            spacing=cfg.search_spacing,
-            n_headings=cfg.search_headings,
-            overhead=cfg.search_overhead,
-            hysteresis=cfg.search_hysteresis,
-            period=cfg.search_period,
-        )
-        key = (fov, view_range, params)
-        if getattr(self, "_search_key", None) != key:  # the candidate views cost ~10 ms to build
-            self._active = ActiveSearch(seen, params)
-            self._search_key = key
-        self._lost = LostBall(fov, view_range, cfg.search_looks)
 
     # ------------------------------------------------------------------------------ episode
     def _clear_episode(self) -> None:
@@ -196,11 +155,7 @@ class DAVGMPCController(Controller):
         self._path_goal: np.ndarray | None = None
         self._path_time = -np.inf
         self._path_status = "ok"
-        self._search.reset()
-        self._active.reset()
-        self._lost.reset()
-        self._searching = False  # active: a search is under way (its map is current)
-        self._goal_is_ball = False
+        self._goals.reset()
         self._last_vx = 0.0  # m/s, forward speed commanded on the last tick
         self._memory.reset()
 
@@ -213,9 +168,11 @@ class DAVGMPCController(Controller):
         robot = info.get("robot") if isinstance(info, dict) else None
         self._mapper = ActionMapper(robot)
         r = self._mapper.robot
-        self._obstacles = ObstacleConverter(r.radius, cfg.margin, cfg.obstacle_range)
+        self._obstacles = ObstacleConverter(
+            r.radius, cfg.margin, cfg.obstacle_range, cfg.margin_per_m
+        )
         self._memory = self._make_memory(robot)
-        self._trajectory = self._robot_trajectory()
+        self._trajectory = robot_trajectory(cfg.trajectory, r)
         self._make_search(robot)
         bounds = (self._mapper.u_min, self._mapper.u_max)
         if self.mpc is None or bounds != self._mpc_bounds:
@@ -254,24 +211,39 @@ class DAVGMPCController(Controller):
             # The original behaviour, step for step: the pattern decides before the obstacles
             # are updated, and a turn on the spot skips the obstacle memory.
             st.searching += 1
-            point = self._search.step(pose, now)
+            point = self._goals.pattern_point(pose, now)
             if point is None:
                 return self._spin(cfg.search_omega)
         t0 = time.perf_counter()
-        bodies = self._memory(est["obstacles"], pose, now, est.get("obstacle_velocity"))
-        keep_out = self._obstacles(bodies, pose)
+        bodies = self._memory(
+            est["obstacles"], pose, now, est.get("obstacle_velocity"), est.get("obstacle_age")
+        )
+        keep_out = self._obstacles(bodies, pose, self._memory.speeds)
         self.keep_out = keep_out
         if point is not None:
-            goal, self._goal_is_ball = point, False
+            goal = point
         else:
-            goal, omega = self._goal(pose, info, bodies, keep_out, now)
+            goal, omega, searching = self._goals.choose(pose, info, bodies, keep_out, now)
+            st.searching += searching
             if goal is None:  # turn on the spot to look
                 return self._spin(omega)
-        at_ball = self._goal_is_ball
+        at_ball = self._goals.is_ball
         t1 = time.perf_counter()
         waypoints = self._waypoints(pose, goal, keep_out, now)
         t2 = time.perf_counter()
-        ref = self._reference(pose, est, waypoints, keep_out)
+        mc = mpc.config
+        ref = timed_reference(
+            pose,
+            waypoints,
+            keep_out,
+            cfg,
+            self._trajectory,
+            mc.dt,
+            mc.horizon,
+            self._last_vx,
+            self._obstacles.speeds,
+            at_ball,
+        )
         t3 = time.perf_counter()
         sol = mpc.solve(pose, ref.x, ref.u, keep_out)
         t4 = time.perf_counter()
@@ -305,61 +277,6 @@ class DAVGMPCController(Controller):
         self._last_vx = 0.0
         return self._mapper(0.0, 0.0, omega)
 
-    def _reference(
-        self, pose: np.ndarray, est: dict[str, Any], waypoints: np.ndarray, keep_out: np.ndarray
-    ) -> Any:
-        """The timed reference over the MPC horizon; with the speed profile it starts at the
-        last commanded forward speed and is capped near bodies (``near_speed`` at a waypoint
-        on a keep-out boundary, rising linearly to no cap ``near_distance`` away from it)."""
-        cfg, traj = self.config, self._trajectory
-        mc = self.mpc.config  # type: ignore[union-attr]
-        if not traj.speed_profile:
-            return sample_path(waypoints, float(pose[2]), mc.dt, mc.horizon, traj)
-        # The last commanded forward speed, not the estimate: noise-free and deterministic, and
-        # the env's acceleration limit makes the robot follow it within a tick or two.
-        v0 = self._last_vx
-        caps = None
-        if len(keep_out) and cfg.near_speed < traj.max_speed:
-            d = np.hypot(
-                waypoints[:, None, 0] - keep_out[None, :, 0],
-                waypoints[:, None, 1] - keep_out[None, :, 1],
-            )
-            clear = np.clip((d - keep_out[None, :, 2]).min(axis=1) / cfg.near_distance, 0, 1)
-            caps = cfg.near_speed + (traj.max_speed - cfg.near_speed) * clear
-            caps[clear >= 1.0] = np.inf
-        return sample_path(
-            waypoints, float(pose[2]), mc.dt, mc.horizon, traj, start_speed=v0, speed_limits=caps
-        )
-
-    def _goal(
-        self,
-        pose: np.ndarray,
-        info: dict[str, Any],
-        bodies: np.ndarray,
-        keep_out: np.ndarray,
-        now: float,
-    ) -> tuple[np.ndarray | None, float]:
-        """Where to walk (``(xy, 0)``), or a turn on the spot (``(None, omega)``): the ball
-        estimate, else the search's next view. ``bodies`` (perceived and remembered) are the
-        occluders of the seen map and the lost-ball check."""
-        cfg, st = self.config, self.stats
-        est = info["estimate"]
-        target = info.get("target")
-        self._goal_is_ball = False
-        if cfg.search == "pattern":  # (a never-seen ball is handled in _act)
-            self._goal_is_ball = True
-            return np.asarray(target, dtype=float)[:2], 0.0
-        visible = bool(est.get("ball_visible", target is not None))
-        if target is not None and not self._lost.update(target, visible, pose, bodies):
-            self._searching = False
-            self._goal_is_ball = True
-            return np.asarray(target, dtype=float)[:2], 0.0
-        if not self._searching:  # a new search (first, or the ball has moved): a fresh map
-            self._active.reset()
-            self._searching = True
-        st.searching += 1
-        return self._active.step(pose, now, bodies, keep_out)
-
     def _waypoints(
         self, pose: np.ndarray, goal: np.ndarray, keep_out: np.ndarray, now: float
     ) -> np.ndarray:
@@ -371,7 +288,7 @@ class DAVGMPCController(Controller):
             if kept is not None:
                 return kept
         path = self.planner.plan(pose, goal, keep_out)
-        waypoints = _trim_start(path.waypoints, MIN_FIRST_SEGMENT)
+        waypoints = trim_start(path.waypoints, MIN_FIRST_SEGMENT)
         st = self.stats
         st.replans += 1
         st.planner_status[path.status] = st.planner_status.get(path.status, 0) + 1
@@ -390,15 +307,7 @@ class DAVGMPCController(Controller):
             return None
         if np.hypot(*(goal - self._path_goal)) > cfg.goal_tolerance:
             return None
-        dist, seg = project_on_polyline(pose[:2], self.path)
-        if dist > cfg.deviation_tolerance:
-            return None
-        rest = _trim_start(np.vstack((pose[:2], self.path[seg + 1 :])), MIN_FIRST_SEGMENT)
-        # A goal inside a keep-out circle is entered by the last segment on purpose (Fig. 5).
-        checked = rest[:-1] if self._path_status.endswith("goal_inside") else rest
-        if not segments_clear(checked, keep_out):
-            return None
-        return rest
+        return kept_path(self.path, self._path_status, pose, keep_out, cfg.deviation_tolerance)
 
     # ------------------------------------------------------------------------------ drawing
     def draw(self, overlay: Any) -> None:
@@ -419,11 +328,3 @@ class DAVGMPCController(Controller):
     def episode_stats(self) -> dict[str, Any]:
         """Counters (deterministic) and mean stage times in ms (wall clock) of this episode."""
         return {"counts": self.stats.counts(), "timing_ms": self.stats.mean_ms()}
-
-
-def _trim_start(waypoints: np.ndarray, min_length: float) -> np.ndarray:
-    """Drop the vertices (never the goal) closer than ``min_length`` to the start."""
-    w = waypoints
-    while len(w) > 2 and (w[1, 0] - w[0, 0]) ** 2 + (w[1, 1] - w[0, 1]) ** 2 < min_length**2:
-        w = np.vstack((w[:1], w[2:]))
-    return w

@@ -173,12 +173,12 @@ def test_controller_searches_again_when_the_last_known_ball_is_not_there():
     ctrl = DAVGMPCController(search="active")
     ctrl.reset(0, _info(0.0, 0.0, 0.0, (3.0, 0.0), True))
     ctrl.act(None, _info(0.0, 0.0, 0.0, (3.0, 0.0), True))
-    assert ctrl.stats.searching == 0 and ctrl._goal_is_ball
+    assert ctrl.stats.searching == 0 and ctrl._goals.is_ball
     for k in range(1, 4):  # looked at its place three times: it is gone
         ctrl.act(None, _info(0.0, 0.0, 0.0, (3.0, 0.0), False, 0.05 * k))
-    assert ctrl.stats.searching == 1 and not ctrl._goal_is_ball
+    assert ctrl.stats.searching == 1 and not ctrl._goals.is_ball
     ctrl.act(None, _info(0.0, 0.0, 0.0, (-2.0, 1.0), True, 0.25))  # seen elsewhere
-    assert ctrl._goal_is_ball and ctrl.stats.searching == 1
+    assert ctrl._goals.is_ball and ctrl.stats.searching == 1
     pattern = DAVGMPCController(search="pattern")  # the old behaviour: trusts the estimate
     pattern.reset(0, _info(0.0, 0.0, 0.0, (3.0, 0.0), True))
     for k in range(5):

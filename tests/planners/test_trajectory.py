@@ -177,3 +177,55 @@ def test_profile_inputs_reproduce_states_and_caps_hold_at_waypoints() -> None:
     assert near.any() and np.all(capped.u[near, 0] <= math.sqrt(0.8**2 + 2 * 1.5 * 0.04))
     with pytest.raises(ValueError, match="speed_limits"):
         sample_path(wp, 0.0, 0.1, 5, PROFILE, speed_limits=[1.0, 1.0])
+
+
+def _vertex_speeds_oracle(pts, start_heading, cfg, start_speed, caps):
+    """The profile's vertex speeds as first written (numpy over the vertices), kept literal as
+    the oracle of the plain-float :func:`vertex_speeds`."""
+    pts, caps = np.asarray(pts, float), np.asarray(caps, float)
+    d = np.diff(pts, axis=0)
+    length = np.hypot(d[:, 0], d[:, 1])
+    keep = length > 0.0
+    vertex = np.concatenate(([True], keep))
+    pts, caps = pts[vertex], caps[vertex]
+    seg, length = d[keep], length[keep]
+    n = len(length)
+    phi = np.arctan2(seg[:, 1], seg[:, 0])
+    turn = np.remainder(np.diff(np.concatenate(([start_heading], phi))) + np.pi, 2 * np.pi)
+    turn -= np.pi
+    in_place = np.abs(turn) > cfg.walk_turn
+    if n:
+        in_place[0] = abs(turn[0]) > cfg.walk_turn * min(1.0, start_speed / cfg.lateral_speed)
+    v = np.minimum(np.full(n + 1, cfg.max_speed), caps)
+    with np.errstate(divide="ignore"):
+        lateral = cfg.lateral_speed / np.sin(0.5 * np.abs(turn))
+        prev = np.concatenate((length[:1], length[:-1]))
+        fit = cfg.turn_rate * np.minimum(length, prev) / np.abs(turn)
+        start = min(start_speed, cfg.lateral_speed / abs(np.sin(turn[0]))) if n else 0.0
+    v[:n] = np.minimum(v[:n], np.minimum(lateral, fit))
+    v[0] = min(v[0], start)
+    v[:n][in_place] = 0.0
+    v[n] = 0.0
+    for i in range(1, n + 1):
+        v[i] = min(v[i], math.sqrt(v[i - 1] ** 2 + 2 * cfg.max_accel * length[i - 1]))
+    for i in range(n - 1, -1, -1):
+        v[i] = min(v[i], math.sqrt(v[i + 1] ** 2 + 2 * cfg.max_accel * length[i]))
+    return pts, length, turn, in_place, v
+
+
+def test_vertex_speeds_equal_the_numpy_oracle_on_random_paths() -> None:
+    from planners.trajectory import vertex_speeds
+
+    rng = np.random.default_rng(5)
+    for trial in range(300):
+        m = int(rng.integers(1, 8))
+        pts = rng.uniform(-5, 5, (m, 2))
+        if m > 2 and trial % 5 == 0:
+            pts[1] = pts[0]  # a repeated waypoint is dropped
+        caps = np.where(rng.random(m) < 0.5, np.inf, rng.uniform(0.2, 2.5, m))
+        heading, v0 = float(rng.uniform(-4, 4)), float(rng.uniform(0, 2.5))
+        got = vertex_speeds(pts.tolist(), heading, PROFILE, v0, caps.tolist())
+        want = _vertex_speeds_oracle(pts, heading, PROFILE, v0, caps)
+        np.testing.assert_allclose(np.asarray(got[0]).reshape(-1, 2), want[0])
+        for g, w in zip(got[1:5], want[1:], strict=True):
+            np.testing.assert_allclose(np.asarray(g, float), np.asarray(w, float), atol=1e-12)
