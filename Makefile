@@ -3,7 +3,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: eval test lint bench clean
+.PHONY: eval test test-floors lint bench clean
 
 $(STAMP): pyproject.toml
 	python3 -m venv $(VENV)
@@ -24,6 +24,11 @@ eval: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest -q -n 2
+
+# The core tests (tests/soccer_env, tests/planners) in a second venv with pyproject's floors pinned
+# (3-5.5 min here, so not in .ci/run yet).
+test-floors:
+	bash scripts/ci_floors.sh
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

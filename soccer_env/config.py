@@ -8,7 +8,6 @@ field and its allowed range. Units: metres, seconds, radians, kilograms.
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import math
 from dataclasses import dataclass
 from dataclasses import field as dc_field
@@ -16,10 +15,12 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from soccer_env.state import FieldGeometry
+from soccer_env.validation import is_int, unknown_name_error
 
 T = TypeVar("T")
 
 TASKS = ("gotoball", "match")
+MAX_OBS_BODIES = 64  # K: the observation vector and its buffers grow linearly with it
 
 
 def _check(name: str, value: float, lo: float, hi: float, *, lo_open: bool = False) -> None:
@@ -34,9 +35,7 @@ def _check(name: str, value: float, lo: float, hi: float, *, lo_open: bool = Fal
 
 def unknown_key_error(kind: str, key: str, valid: list[str] | tuple[str, ...]) -> ValueError:
     """The error for an unknown option: names it, the closest valid name and the valid ones."""
-    close = difflib.get_close_matches(key, list(valid), n=1)
-    hint = f" Did you mean {close[0]!r}?" if close else ""
-    return ValueError(f"unknown {kind} {key!r}.{hint} Valid: {sorted(valid)}")
+    return unknown_name_error(kind, key, valid)
 
 
 @dataclass(frozen=True)
@@ -198,8 +197,13 @@ class EnvConfig:
                 object.__setattr__(self, name, from_dict(cls, value, prefix=name))
             elif not isinstance(value, cls):
                 raise ValueError(f"{name} must be a {cls.__name__} or a dict, got {value!r}")
-        if not isinstance(self.n_obs_bodies, int) or not 0 <= self.n_obs_bodies <= 64:
-            raise ValueError(f"n_obs_bodies must be an int in [0, 64], got {self.n_obs_bodies!r}")
+        k = self.n_obs_bodies
+        if not is_int(k) or not 0 <= k <= MAX_OBS_BODIES:
+            raise ValueError(
+                f"n_obs_bodies must be an int in [0, {MAX_OBS_BODIES}] (bodies in the "
+                f"observation vector, 6 entries each), got {k!r}"
+            )
+        object.__setattr__(self, "n_obs_bodies", int(k))
 
 
 _SECTIONS: dict[str, type] = {

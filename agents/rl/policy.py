@@ -13,7 +13,11 @@ every episode start.
 Everything that can be checked is checked at load time, with an error naming the problem: a
 missing path, a file that is not an SB3 model, and a model trained on another observation layout
 (the signature saved in ``config.json`` against the current env's, see
-:func:`agents.rl.envs.observation_signature`) - rather than a shape crash mid-episode.
+:func:`agents.rl.envs.observation_signature`) or for another env id - rather than a shape crash
+mid-episode. Every load error names the file it is about.
+
+Load only models you trust: ``model.zip`` and ``vecnormalize.pkl`` are pickles, and loading one
+runs the code it holds.
 """
 
 from __future__ import annotations
@@ -141,12 +145,47 @@ class SB3Controller(Controller):
         return np.clip(np.asarray(action, dtype=np.float32).reshape(-1), -1.0, 1.0)
 
 
-def frame_stack_of(config: dict[str, Any]) -> int:
+def frame_stack_of(config: dict[str, Any], source: str | Path = CONFIG_FILE) -> int:
     """The frames a saved model stacks (``config.json``'s ``train.frame_stack``; default 1)."""
     k = config.get("train", {}).get("frame_stack", 1)
     if isinstance(k, bool) or not isinstance(k, int) or k < 1:
-        raise ValueError(f"config.json: train.frame_stack must be an int >= 1, got {k!r}")
+        raise ValueError(f"{source}: train.frame_stack must be an int >= 1, got {k!r}")
     return k
+
+
+def _read_config(path: Path) -> dict[str, Any]:
+    """``config.json`` as a dict ({} when absent); ``ValueError`` naming the file otherwise."""
+    if not path.exists():
+        return {}
+    try:
+        config = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path}: not a valid JSON model config: {exc}") from None
+    if not isinstance(config, dict):
+        raise ValueError(
+            f"{path}: a model config must be a JSON object, got {type(config).__name__}"
+        )
+    for key in ("train", "observation"):
+        if not isinstance(config.get(key, {}), dict):
+            raise ValueError(f"{path}: {key!r} must be a JSON object, got {config[key]!r}")
+    if not isinstance(config.get("env_id", ""), str):
+        raise ValueError(f"{path}: 'env_id' must be a string, got {config['env_id']!r}")
+    return config
+
+
+def _load_stats(stats: Path) -> Any:
+    """The saved VecNormalize (a pickle: load only files you trust)."""
+    try:
+        with open(stats, "rb") as fh:
+            vn = pickle.load(fh)
+        norm = getattr(vn, "norm_obs", True)
+        if norm:
+            vn.obs_rms.mean, vn.obs_rms.var, float(vn.clip_obs), float(vn.epsilon)
+    except Exception as exc:  # unpickling runs arbitrary code: any failure is a bad file
+        raise ValueError(
+            f"{stats}: not a readable VecNormalize file ({type(exc).__name__}: {exc})"
+        ) from None
+    return vn
 
 
 def _resolve(path: str | Path) -> tuple[Path, Path]:
@@ -195,6 +234,7 @@ def load_sb3_controller(
     expected: dict[str, Any] | None = None,
     env_kwargs: dict[str, Any] | None = None,
     deterministic: bool = True,
+    env_id: str | None = None,
 ) -> SB3Controller:
     """Load a trained model as a controller.
 
@@ -204,10 +244,15 @@ def load_sb3_controller(
         env's for the model's env id with ``env_kwargs`` (default: the env defaults, K = 6).
     :param env_kwargs: ``n_obs_bodies`` (and other env config keywords) of the target env, used
         when ``expected`` is not given.
+    :param env_id: the env the model will drive (None: the one its ``config.json`` names); a
+        model whose config names another env id is refused.
     :raises FileNotFoundError: the path (or the folder's ``model.zip``) does not exist.
-    :raises ValueError: not an SB3 model, or trained on another observation layout (the message
+    :raises ValueError: not an SB3 model, a corrupt ``config.json`` or ``vecnormalize.pkl``, a
+        model for another env id, or trained on another observation layout (the message
         names each differing field of the signature), or a model input that is not
-        ``train.frame_stack`` frames of the target env's observation.
+        ``train.frame_stack`` frames of the target env's observation. Each names the file.
+
+    Load only models you trust: the zip and ``vecnormalize.pkl`` are pickles.
     """
     zip_path, folder = _resolve(path)
     if not zipfile.is_zipfile(zip_path):
@@ -215,11 +260,15 @@ def load_sb3_controller(
     with zipfile.ZipFile(zip_path) as zf:
         if "data" not in zf.namelist():
             raise ValueError(f"{zip_path} is not a Stable-Baselines3 model (no 'data' entry)")
-    config: dict[str, Any] = {}
-    if (folder / CONFIG_FILE).exists():
-        config = json.loads((folder / CONFIG_FILE).read_text())
-
-    env_id = config.get("env_id", "soccer_env/GoToBall-v0")
+    config_path = folder / CONFIG_FILE
+    config = _read_config(config_path)
+    saved_id = config.get("env_id")
+    if env_id is not None and saved_id is not None and saved_id != env_id:
+        raise ValueError(
+            f"{config_path}: the model was trained for env {saved_id!r}, not for {env_id!r} "
+            "that it is loaded for"
+        )
+    env_id = env_id or saved_id or "soccer_env/GoToBall-v0"
     if expected is None:
         expected = observation_signature(env_id, **dict(env_kwargs or {}))
     saved = config.get("observation")
@@ -238,9 +287,14 @@ def load_sb3_controller(
     torch.set_num_threads(1)
     algo = _algo_of(zip_path, config)
     custom = {"learning_rate": 0.0, "lr_schedule": lambda _: 0.0, "clip_range": lambda _: 0.0}
-    model = algo.load(zip_path, device="cpu", custom_objects=custom)
+    try:
+        model = algo.load(zip_path, device="cpu", custom_objects=custom)
+    except Exception as exc:  # unpickling runs arbitrary code: any failure is a bad file
+        raise ValueError(
+            f"{zip_path}: cannot load as a {algo.__name__} model ({type(exc).__name__}: {exc})"
+        ) from None
     # The signature describes one frame; a frame-stacked model's input is k frames long.
-    k = frame_stack_of(config)
+    k = frame_stack_of(config, config_path)
     env_shape = list(expected["shape"])
     want = [env_shape[0] * k, *env_shape[1:]] if env_shape else env_shape
     shape = tuple(model.observation_space.shape)
@@ -261,8 +315,7 @@ def load_sb3_controller(
     clip, eps = 10.0, 1e-8
     stats = folder / STATS_FILE
     if stats.exists():
-        with open(stats, "rb") as fh:
-            vn = pickle.load(fh)
+        vn = _load_stats(stats)
         if getattr(vn, "norm_obs", True):
             mean, var = vn.obs_rms.mean, vn.obs_rms.var
             clip, eps = float(vn.clip_obs), float(vn.epsilon)

@@ -9,11 +9,13 @@ import numpy as np
 
 from planners.davg.active_region import active_obstacles
 from planners.davg.config import DAVGConfig
+from planners.davg.lazy import build_lazy_graph
 from planners.davg.search import augmented_search
 from planners.davg.visibility import build_graph, unit
 from planners.geometry import Polygons, regular_polygons, unit_polygon, wrap_angle
 
 _TWO_PI = 2.0 * math.pi
+EAGER_MAX_NODES = 200  # graphs with at most this many nodes (S, G, vertices) are built whole
 
 #: Values of :attr:`Path.status`.
 STATUSES = ("ok", "start_inside", "goal_inside", "start_and_goal_inside", "unreachable", "trivial")
@@ -143,15 +145,13 @@ class DAVGPlanner:
             length, turning = path_measures(waypoints, theta, goal_heading)
             return Path(waypoints, length + w * turning, length, turning, "ok", _no_obstacles())
         coming = unit(goal_heading + math.pi) if goal_heading is not None else _dir(gxy, sxy)
-        graph = build_graph(
-            sxy,
-            gxy,
-            unit(theta),
-            coming,
-            self._polygons(obs[active] if active.size < obs.shape[0] else obs),
-            cfg.tolerance,
-            cfg.prune_tangents,
-        )
+        polys = self._polygons(obs[active] if active.size < obs.shape[0] else obs)
+        # The same graph either way (tests/planners/test_davg_scaling.py): built whole when
+        # small, where a few whole-array passes beat per-node calls; else tested node by node
+        # as the search expands them, which keeps many bodies from costing O(pairs · bodies).
+        small = 2 + polys.count * polys.n_sides <= EAGER_MAX_NODES
+        builder = build_graph if small else build_lazy_graph
+        graph = builder(sxy, gxy, unit(theta), coming, polys, cfg.tolerance, cfg.prune_tangents)
         found = augmented_search(graph, theta, goal_heading, w)
         if found is None:
             waypoints = np.array([[sx, sy], [gx, gy]])

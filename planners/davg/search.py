@@ -28,9 +28,11 @@ from __future__ import annotations
 
 import heapq
 import math
+from collections.abc import Callable
 
 import numpy as np
 
+from planners.davg.lazy import LazyVisibilityGraph, OutEdges
 from planners.davg.visibility import VisibilityGraph
 
 _PI = math.pi
@@ -38,28 +40,32 @@ _TWO_PI = 2.0 * math.pi
 
 
 def augmented_search(
-    graph: VisibilityGraph, start_heading: float, goal_heading: float | None, turn_weight: float
+    graph: VisibilityGraph | LazyVisibilityGraph,
+    start_heading: float,
+    goal_heading: float | None,
+    turn_weight: float,
 ) -> tuple[list[int], float] | None:
-    """Optimal node sequence from S (0) to G (1) and its cost, or None if G is unreachable."""
-    tail_a = graph.tail
-    if tail_a.size == 0:
-        return None
-    n_nodes = graph.points.shape[0]
-    # Out-edge lists: edges come sorted by tail, so node j's are ptr[j]:ptr[j + 1].
-    ptr = np.searchsorted(tail_a, np.arange(n_nodes + 1)).tolist()
-    head = graph.head.tolist()
-    length = graph.lengths.tolist()
-    heading = graph.headings.tolist()
+    """Optimal node sequence from S (0) to G (1) and its cost, or None if G is unreachable.
+
+    ``graph`` is the eager :class:`VisibilityGraph` or the :class:`LazyVisibilityGraph` (its
+    out-edges tested when a node is first expanded); states are keyed by the edge index, or by
+    ``tail · N + head``, which sorts the same way, so both pop the same states in the same order.
+    """
+    if isinstance(graph, LazyVisibilityGraph):
+        out = graph.out_edges
+    else:
+        if graph.tail.size == 0:
+            return None
+        out = _eager_out_edges(graph)
     points = graph.points.tolist()
     gx, gy = points[1]
     w = turn_weight
     # Heuristic (module docstring), evaluated lazily: A* pushes a few dozen of the edge states,
     # so plain floats per push beat whole-array numpy passes over every edge.
     node_goal: dict[int, tuple[float, float]] = {}  # node -> (|node G|, heading node -> G)
+    has_goal_heading = goal_heading is not None
 
-    def heuristic(t: int) -> float:
-        hd = heading[t]
-        j = head[t]
+    def heuristic(j: int, hd: float) -> float:
         if j == 1:
             return w * abs(math.remainder(goal_heading - hd, _TWO_PI)) if has_goal_heading else 0.0
         cached = node_goal.get(j)
@@ -73,44 +79,60 @@ def augmented_search(
             turn = max(turn, abs(math.remainder(goal_heading - hd, _TWO_PI)))
         return cached[0] + w * turn
 
-    has_goal_heading = goal_heading is not None
     best: dict[int, float] = {}
     parent: dict[int, int] = {}
+    state: dict[int, tuple[int, float]] = {}  # edge key -> (head node, heading)
     heap: list[tuple[float, float, int]] = []
-    for e in range(ptr[0], ptr[1]):
-        g = length[e] + w * abs(math.remainder(heading[e] - start_heading, _TWO_PI))
+    for e, j, le, hd in zip(*out(0), strict=True):
+        g = le + w * abs(math.remainder(hd - start_heading, _TWO_PI))
         if g < best.get(e, math.inf):
             best[e] = g
             parent[e] = -1
-            heapq.heappush(heap, (g + heuristic(e), g, e))
+            state[e] = (j, hd)
+            heapq.heappush(heap, (g + heuristic(j, hd), g, e))
     goal_edge, goal_cost = -1, math.inf
     while heap:
         f, g, e = heapq.heappop(heap)
         if g > best[e]:
             continue  # stale entry
-        j = head[e]
+        j, hd = state[e]
         if j == 1:
             goal_edge, goal_cost = e, f  # f = g + exact final turn
             break
-        hd = heading[e]
-        for t in range(ptr[j], ptr[j + 1]):
+        for t, k, le, hd2 in zip(*out(j), strict=True):
             if w:
-                turn = heading[t] - hd
+                turn = hd2 - hd
                 if turn > _PI:
                     turn -= _TWO_PI
                 elif turn <= -_PI:
                     turn += _TWO_PI
-                g2 = g + length[t] + w * abs(turn)
+                g2 = g + le + w * abs(turn)
             else:
-                g2 = g + length[t]
+                g2 = g + le
             if g2 < best.get(t, math.inf):
                 best[t] = g2
                 parent[t] = e
-                heapq.heappush(heap, (g2 + heuristic(t), g2, t))
+                state[t] = (k, hd2)
+                heapq.heappush(heap, (g2 + heuristic(k, hd2), g2, t))
     if goal_edge < 0:
         return None
     edges = [goal_edge]
     while parent[edges[-1]] >= 0:
         edges.append(parent[edges[-1]])
     edges.reverse()
-    return [0] + [head[e] for e in edges], goal_cost
+    return [0] + [state[e][0] for e in edges], goal_cost
+
+
+def _eager_out_edges(graph: VisibilityGraph) -> Callable[[int], OutEdges]:
+    """Out-edge lists of the eager graph (edges come sorted by tail: node j's are a slice)."""
+    n_nodes = graph.points.shape[0]
+    ptr = np.searchsorted(graph.tail, np.arange(n_nodes + 1)).tolist()
+    head = graph.head.tolist()
+    length = graph.lengths.tolist()
+    heading = graph.headings.tolist()
+
+    def out(j: int) -> OutEdges:
+        a, b = ptr[j], ptr[j + 1]
+        return list(range(a, b)), head[a:b], length[a:b], heading[a:b]
+
+    return out

@@ -3,7 +3,8 @@
 Nodes are S (index 0), G (index 1) and the polygon vertices not covered by another polygon, in
 the order ``n·k + j`` (vertex j of polygon k). Candidate pairs are formed all at once with numpy
 (a node-pair mask), pruned by the tangency test, then checked for visibility in one broadcast
-(the Cyrus–Beck clipping of ``geometry.segments_cross``).
+(the Cyrus–Beck clipping of ``geometry.segments_cross``). For many bodies the planner uses the
+same graph tested node by node as the search expands it (:mod:`planners.davg.lazy`).
 
 **Tangent pruning is exact, also with turn cost.** Call an edge u–v *tangent at* a polygon vertex v
 when both neighbours of v on its polygon lie on one side of (or on) the line uv. If it is not, the
@@ -95,7 +96,21 @@ def choose_exit(
     return None
 
 
-def build_graph(
+@dataclass(frozen=True)
+class _Candidates:
+    """Nodes and candidate pairs before the visibility test (shared by both graph builders)."""
+
+    points: np.ndarray  # (N, 2)
+    proj: np.ndarray  # (n, N) normals · points
+    normals: np.ndarray  # (n, 2)
+    support: np.ndarray  # (n, K) half-plane offsets
+    ok: np.ndarray  # (N, N) upper-triangular mask of the pairs left to test
+    extra: list[tuple[int, int]]  # exit/entry edges (tail, head), exempt from the test
+    start_in: bool
+    goal_in: bool
+
+
+def _candidates(
     start: np.ndarray,
     goal: np.ndarray,
     start_dir: np.ndarray,
@@ -103,11 +118,8 @@ def build_graph(
     polys: Polygons,
     tol: float,
     prune: bool,
-) -> VisibilityGraph:
-    """Build the directed visibility graph (no edges into S or out of G).
-
-    :param start_dir: unit heading direction at S (for the exit rule).
-    :param goal_dir: unit coming direction at G (for the entry rule).
+) -> _Candidates:
+    """The graph's nodes and its candidate node pairs (covered vertices dropped, pairs pruned).
 
     Everything is a few whole-array operations on the (K × n × N) table of half-plane values
     ``H[k, j, p] = normals[j] · p − b[k, j]``: its max over j is the penetration depth (covered
@@ -178,6 +190,31 @@ def build_graph(
         tangent |= ~prunable[2:, None]
         ok[2:, :] &= tangent
         ok[:, 2:] &= tangent.T
+    return _Candidates(points, proj, normals, support, ok, extra, start_in, goal_in)
+
+
+def build_graph(
+    start: np.ndarray,
+    goal: np.ndarray,
+    start_dir: np.ndarray,
+    goal_dir: np.ndarray,
+    polys: Polygons,
+    tol: float,
+    prune: bool,
+) -> VisibilityGraph:
+    """Build the directed visibility graph (no edges into S or out of G), every edge at once.
+
+    :param start_dir: unit heading direction at S (for the exit rule).
+    :param goal_dir: unit coming direction at G (for the entry rule).
+
+    The planner uses :func:`build_lazy_graph`: the same graph, each node's out-edges tested for
+    visibility only when the search first expands that node.
+    """
+    c = _candidates(start, goal, start_dir, goal_dir, polys, tol, prune)
+    points, proj, ok, extra = c.points, c.proj, c.ok, c.extra
+    normals, support, n_nodes = c.normals, c.support, c.points.shape[0]
+    k_count = support.shape[1]
+    start_in, goal_in = c.start_in, c.goal_in
     a, b = np.nonzero(ok)  # row-major: a < b, the same order as triu_indices
     d = points[b] - points[a]
     length = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])  # np.hypot is ~5x slower

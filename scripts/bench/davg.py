@@ -5,11 +5,16 @@ For each cell (N_obs ∈ {2, 4, 6, 8} × N_arc ∈ {4, 10, 18}) the same random 
 polygons; no turn cost) and by the literal Algorithms 1–2 oracle in ``tests/planners``. Median
 milliseconds per scene; the paper's published Table I row is printed for reference (its hardware and
 language differ: i7-12700T, unspecified implementation), so only the same-run ratios are comparable.
+
+The scaling row (``--scaling-bodies``, default 50 200 500) times DAVG alone on many bodies: on the
+field (:func:`random_scene`, the pitch crowded) and spread (:func:`spread_scene`, the same density
+of bodies as 8 on the field, on a pitch grown to fit them), with the median active obstacle count.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 import sys
 import time
@@ -53,6 +58,29 @@ def random_scene(
     return start, goal, obstacles
 
 
+def spread_scene(
+    rng: np.random.Generator, n_obs: int
+) -> tuple[tuple[float, float, float], tuple[float, float], np.ndarray]:
+    """:func:`random_scene` on a pitch scaled by ``sqrt(n_obs / 8)`` in both directions: ``n_obs``
+    bodies at the density of 8 on the real pitch, start and goal at its two ends."""
+    scale = max(1.0, math.sqrt(n_obs / 8.0))
+    half_x, half_y = scale * FIELD[0] / 2, scale * FIELD[1] / 2
+    start = (
+        -half_x + 0.5,
+        float(rng.uniform(-3.0, 3.0) * scale),
+        float(rng.uniform(-np.pi, np.pi)),
+    )
+    goal = (half_x - 0.5, float(rng.uniform(-3.0, 3.0) * scale))
+    obstacles = np.column_stack(
+        [
+            rng.uniform(-5.0 * scale, 5.0 * scale, n_obs),
+            rng.uniform(-half_y + 0.5, half_y - 0.5, n_obs),
+            rng.uniform(0.3, 0.8, n_obs),
+        ]
+    )
+    return start, goal, obstacles
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenes", type=int, default=100, help="random scenes per cell (≥100)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the scene generator")
@@ -64,6 +92,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=int,
         default=None,
         help="scenes per cell for the (slow) oracle; default: same as --scenes",
+    )
+    parser.add_argument(
+        "--scaling-bodies",
+        type=int,
+        nargs="*",
+        default=[50, 200, 500],
+        help="body counts of the scaling row (none: skip it)",
+    )
+    parser.add_argument(
+        "--scaling-scenes", type=int, default=20, help="random scenes per scaling cell"
     )
     parser.add_argument(
         "--clock",
@@ -135,6 +173,32 @@ def run(args: argparse.Namespace) -> None:
         + " ".join(f"{v:g}" for v in PAPER_ROW.values())
         + "  [N_obs 2,4,6,8 x N_arc 4,10]"
     )
+    bodies = getattr(args, "scaling_bodies", [])
+    if bodies:
+        scaling(bodies, getattr(args, "scaling_scenes", 20), args, clock)
+
+
+def scaling(bodies: list[int], n_scenes: int, args: argparse.Namespace, clock) -> None:
+    """The scaling row: DAVG median ms (and active obstacles) on many bodies, N_arc = 10."""
+    if n_scenes < 1:
+        raise ValueError(f"--scaling-scenes must be >= 1, got {n_scenes}")
+    print(f"\nDAVG scaling, N_arc=10, median over {n_scenes} scenes: ms (active obstacles)")
+    print(f"{'bodies':>6} | {'field':>16} | {'spread':>16}")
+    planner = DAVGPlanner(DAVGConfig(n_sides=10, turn_weight=args.turn_weight))
+    for n in bodies:
+        cells = []
+        for gen in (random_scene, spread_scene):
+            rng = np.random.default_rng([args.seed, n, 1])
+            scenes = [gen(rng, n) for _ in range(n_scenes)]
+            planner.plan(*scenes[0])  # warm-up
+            times, active = [], []
+            for scene in scenes:
+                t0 = clock()
+                path = planner.plan(*scene)
+                times.append((clock() - t0) * 1e3)
+                active.append(path.active_obstacles.size)
+            cells.append(f"{statistics.median(times):8.2f} ({statistics.median(active):5.0f})")
+        print(f"{n:>6} | {cells[0]:>16} | {cells[1]:>16}")
 
 
 def planner_polygons(obstacles: np.ndarray, n_arc: int) -> np.ndarray:

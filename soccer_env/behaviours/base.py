@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -10,6 +9,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from soccer_env.state import Percept, WorldState
+from soccer_env.validation import check_params, closest_hint
 
 
 class RobotBehaviour(Protocol):
@@ -65,16 +65,27 @@ HUMAN_BEHAVIOURS: dict[str, Callable[..., HumanBehaviour]] = {"standing": Standi
 
 def _lookup(table: dict[str, Callable[..., Any]], kind: str, name: str) -> Callable[..., Any]:
     if name not in table:
-        close = difflib.get_close_matches(name, table, n=1)
-        hint = f" Did you mean {close[0]!r}?" if close else ""
+        hint = closest_hint(name, table)
         raise ValueError(f"unknown {kind} behaviour {name!r}; available: {sorted(table)}.{hint}")
     return table[name]
 
 
+def check_behaviour_params(kind: str, name: str, params: dict[str, Any]) -> None:
+    """``ValueError`` (with "did you mean") for a parameter the ``kind`` ("robot" or "human")
+    behaviour ``name`` does not take, checked against its constructor's signature; an unknown
+    behaviour name is the same error as :func:`make_robot_behaviour` gives."""
+    table = ROBOT_BEHAVIOURS if kind == "robot" else HUMAN_BEHAVIOURS
+    check_params(f"{kind} behaviour {name!r}", _lookup(table, kind, name), params)
+
+
 def make_robot_behaviour(name: str, **params: Any) -> RobotBehaviour:
-    """Build a registered robot behaviour by name (``ValueError`` listing the valid names)."""
-    return _lookup(ROBOT_BEHAVIOURS, "robot", name)(**params)
+    """Build a registered robot behaviour by name (``ValueError`` listing the valid names, or
+    naming an unknown parameter with the closest valid one)."""
+    check_behaviour_params("robot", name, params)
+    return ROBOT_BEHAVIOURS[name](**params)
 
 
 def make_human_behaviour(name: str, **params: Any) -> HumanBehaviour:
-    return _lookup(HUMAN_BEHAVIOURS, "human", name)(**params)
+    """Build a registered human behaviour by name (errors as :func:`make_robot_behaviour`)."""
+    check_behaviour_params("human", name, params)
+    return HUMAN_BEHAVIOURS[name](**params)

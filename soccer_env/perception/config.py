@@ -6,15 +6,25 @@ makes :class:`~soccer_env.perception.model.NoisyPerception` return ground truth 
 
 from __future__ import annotations
 
-import difflib
 import math
 from dataclasses import dataclass, fields, replace
 from numbers import Integral, Real
 from typing import Any
 
+from soccer_env.validation import closest_hint
+
 # Fields that are probabilities (checked against [0, 1]); every other numeric field must be >= 0.
 _PROBABILITIES = ("p_miss", "p_miss_ball", "p_flicker_off", "p_flicker_on")
 _FLAGS = ("occlusion", "ball_known")  # bool fields
+# Upper bounds on the knobs whose memory or per-step work grows with their value:
+# - latency_steps: the pose model keeps that many past estimates per robot (10**6 steps were
+#   ~560 MB per env); 100 steps are 5 s at the default 20 Hz control, far beyond a humanoid's
+#   localisation delay (~0.1 s), so a larger value is a typo rather than an experiment.
+# - ghost_rate: false positives are pre-drawn per block of control steps, their number grows with
+#   the rate, and the Poisson table is cut at 1000 per step; 100 per second and robot is 250x the
+#   default (5 ghosts per step at 20 Hz, well inside the table; the stress tests use 40).
+MAX_LATENCY_STEPS = 100
+MAX_GHOST_RATE = 100.0  # 1/s
 
 
 @dataclass(frozen=True)
@@ -83,6 +93,11 @@ class PerceptionConfig:
                     raise ValueError(
                         f"perception.latency_steps: expected an integer >= 0, got {value!r}"
                     )
+                if value > MAX_LATENCY_STEPS:
+                    raise ValueError(
+                        f"perception.latency_steps: must be in [0, {MAX_LATENCY_STEPS}] control "
+                        f"steps (the past estimates are kept in memory), got {value!r}"
+                    )
                 object.__setattr__(self, "latency_steps", int(value))  # numpy ints -> int
                 continue
             if isinstance(value, bool) or not isinstance(value, Real):
@@ -102,6 +117,11 @@ class PerceptionConfig:
             raise ValueError(f"perception.fov: must be in (0, 2*pi] rad, got {self.fov!r}")
         if self.max_range <= 0.0:
             raise ValueError(f"perception.max_range: must be > 0 m, got {self.max_range!r}")
+        if self.ghost_rate > MAX_GHOST_RATE:
+            raise ValueError(
+                f"perception.ghost_rate: must be in [0, {MAX_GHOST_RATE:g}] per second and robot "
+                f"(ghosts are pre-drawn in memory), got {self.ghost_rate!r}"
+            )
 
     # --- presets ---
     @classmethod
@@ -154,8 +174,7 @@ class PerceptionConfig:
     def preset(cls, name: str) -> PerceptionConfig:
         """A preset by name: one of :data:`PRESETS`."""
         if name not in PRESETS:
-            close = difflib.get_close_matches(name, PRESETS, n=1)
-            hint = f" Did you mean {close[0]!r}?" if close else ""
+            hint = closest_hint(name, PRESETS)
             raise ValueError(f"perception preset {name!r}: expected one of {list(PRESETS)}.{hint}")
         return getattr(cls, PRESETS[name])()
 
@@ -189,8 +208,7 @@ class PerceptionConfig:
         names = [f.name for f in fields(cls)]
         for key in data:
             if key not in names and key not in _KNOBS:
-                close = difflib.get_close_matches(key, [*names, *_KNOBS], n=1)
-                hint = f" Did you mean {close[0]!r}?" if close else ""
+                hint = closest_hint(key, [*names, *_KNOBS])
                 raise ValueError(f"perception: unknown field {key!r}.{hint}")
         if "preset" in data:
             if "noise_scale" in data or "flicker" in data:

@@ -87,7 +87,7 @@ class NoisyPerception:
         known = self.config.ball_known
         try:
             pose_rng, det_rng, *rest = rng.spawn(3 if known else 2)
-        except (TypeError, ValueError):  # a bit generator without a SeedSequence
+        except (AttributeError, TypeError, ValueError):  # no spawn(), or no SeedSequence
             pose_rng = det_rng = rng
             rest = [rng]
         n_r, n_h = state.n_robots, state.n_humans

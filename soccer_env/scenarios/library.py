@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import difflib
 from pathlib import Path
 
 from soccer_env.scenarios.spec import Scenario, load_scenario
+from soccer_env.validation import closest_hint
 
 DATA = Path(__file__).with_name("data")
 _REGISTRY: dict[str, Scenario] = {}
@@ -37,8 +37,7 @@ def get_scenario(name: str) -> Scenario:
     """The registered scenario ``name``; ``ValueError`` listing the available ones otherwise."""
     _load_builtin()
     if name not in _REGISTRY:
-        close = difflib.get_close_matches(str(name), list(_REGISTRY), n=1)
-        hint = f" Did you mean {close[0]!r}?" if close else ""
+        hint = closest_hint(name, _REGISTRY)
         raise ValueError(f"unknown scenario {name!r}.{hint} Available: {sorted(_REGISTRY)}")
     return _REGISTRY[name]
 

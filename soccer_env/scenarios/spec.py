@@ -18,21 +18,48 @@ from typing import Any
 import numpy as np
 
 from soccer_env.config import FieldConfig, unknown_key_error
+from soccer_env.validation import check_params, is_real
 
 EXTERNAL = "external"
 TEAMS = ("blue", "red")
+# Body counts: the perception model draws its randomness for blocks of 128 control steps over every
+# (observer robot, body) pair, so memory grows with robots x (robots + humans). Two full teams of
+# 11 and 64 humans keep that under ~8 MB per env.
+MAX_ROBOTS, MAX_HUMANS = 22, 64
 
 
 def _tuple(name: str, value: Any, n: int) -> tuple[float, ...] | None:
     if value is None:
         return None
-    try:
-        out = tuple(float(v) for v in value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be {n} numbers, got {value!r}") from None
-    if len(out) != n or not all(math.isfinite(v) for v in out):
+    if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__iter__"):
+        raise ValueError(f"{name} must be {n} numbers, got {value!r}")
+    items = tuple(value)
+    if len(items) != n or not all(is_real(v) and math.isfinite(v) for v in items):
         raise ValueError(f"{name} must be {n} finite numbers, got {value!r}")
-    return out
+    return tuple(float(v) for v in items)
+
+
+def _heading(name: str, value: Any) -> float | None:
+    if value is None:
+        return None
+    if not (is_real(value) and math.isfinite(value)):
+        raise ValueError(f"{name} must be a finite number (rad), got {value!r}")
+    return float(value)
+
+
+def _params(owner: str, behaviour: str, params: Any, kind: str) -> None:
+    """A table of parameters with string keys; for a registered behaviour, names it takes."""
+    if not isinstance(params, dict) or not all(isinstance(k, str) for k in params):
+        raise ValueError(f"{owner}.params must be a table/dict of named values, got {params!r}")
+    import soccer_env.behaviours  # noqa: F401  (registers the built-in behaviours)
+    from soccer_env.behaviours.base import HUMAN_BEHAVIOURS, ROBOT_BEHAVIOURS
+
+    table = ROBOT_BEHAVIOURS if kind == "robot" else HUMAN_BEHAVIOURS
+    if behaviour in table:  # an unknown name is the env's error (it may be registered later)
+        try:
+            check_params(f"{kind} behaviour {behaviour!r}", table[behaviour], params)
+        except ValueError as exc:
+            raise ValueError(f"{owner}.params: {exc}") from None
 
 
 def _region(name: str, value: Any) -> tuple[float, ...] | None:
@@ -64,10 +91,13 @@ class RobotSpec:
             raise ValueError(f"robot.team must be one of {list(TEAMS)}, got {self.team!r}")
         object.__setattr__(self, "pose", _tuple("robot.pose", self.pose, 3))
         object.__setattr__(self, "region", _region("robot.region", self.region))
+        object.__setattr__(self, "heading", _heading("robot.heading", self.heading))
         _placement("robot", "pose", self.pose, self.region)
         if not isinstance(self.behaviour, str) or not self.behaviour:
             raise ValueError(f"robot.behaviour must be a non-empty name, got {self.behaviour!r}")
-        if not isinstance(self.params, dict):
+        if self.behaviour != EXTERNAL:
+            _params("robot", self.behaviour, self.params, "robot")
+        elif not isinstance(self.params, dict):
             raise ValueError(f"robot.params must be a table/dict, got {self.params!r}")
 
     @property
@@ -90,12 +120,15 @@ class HumanSpec:
         object.__setattr__(self, "position", _tuple("human.position", self.position, 2))
         object.__setattr__(self, "region", _region("human.region", self.region))
         _placement("human", "position", self.position, self.region)
-        if not (isinstance(self.radius, (int, float)) and 0.05 <= self.radius <= 3.0):
+        if not (is_real(self.radius) and 0.05 <= self.radius <= 3.0):
             raise ValueError(f"human.radius must be in [0.05, 3.0] m, got {self.radius!r}")
+        object.__setattr__(self, "radius", float(self.radius))
         if not isinstance(self.behaviour, str) or not self.behaviour:
             raise ValueError(f"human.behaviour must be a non-empty name, got {self.behaviour!r}")
-        if not isinstance(self.params, dict):
-            raise ValueError(f"human.params must be a table/dict, got {self.params!r}")
+        _params("human", self.behaviour, self.params, "human")
+        if not isinstance(self.active, (bool, np.bool_)):
+            raise ValueError(f"human.active must be true or false, got {self.active!r}")
+        object.__setattr__(self, "active", bool(self.active))
 
 
 @dataclass(frozen=True)
@@ -115,8 +148,14 @@ class Scenario:
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
             raise ValueError(f"scenario.name must be a non-empty string, got {self.name!r}")
-        robots = tuple(_build(RobotSpec, r, "robot") for r in self.robots)
-        humans = tuple(_build(HumanSpec, h, "human") for h in self.humans)
+        for kind, entries, most in (
+            ("robots", self.robots, MAX_ROBOTS),
+            ("humans", self.humans, MAX_HUMANS),
+        ):
+            if len(entries) > most:
+                raise ValueError(f"scenario.{kind} must list at most {most}, got {len(entries)}")
+        robots = tuple(_build(RobotSpec, r, "robot", i) for i, r in enumerate(self.robots))
+        humans = tuple(_build(HumanSpec, h, "human", j) for j, h in enumerate(self.humans))
         if not robots:
             raise ValueError("scenario.robots must list at least one robot")
         object.__setattr__(self, "robots", robots)
@@ -128,7 +167,7 @@ class Scenario:
         elif self.ball is not None and self.ball_region is not None:
             raise ValueError("scenario: give at most one of 'ball' or 'ball_region'")
         if self.time_limit is not None and not (
-            isinstance(self.time_limit, (int, float)) and 0 < self.time_limit <= 1e6
+            is_real(self.time_limit) and 0 < self.time_limit <= 1e6
         ):
             raise ValueError(f"scenario.time_limit must be in (0, 1e6] s, got {self.time_limit!r}")
 
@@ -154,16 +193,30 @@ class Scenario:
         return dataclasses.replace(self, robots=tuple(robots))
 
 
-def _build(cls: type, value: Any, kind: str) -> Any:
+def _build(cls: type, value: Any, kind: str, index: int) -> Any:
+    """``cls(**value)``; errors name the entry, as ``robots[1].pose`` or ``humans[0]``."""
     if isinstance(value, cls):
         return value
+    entry = f"{kind}s[{index}]"
     if not isinstance(value, dict):
-        raise ValueError(f"{kind} entry must be a table/dict, got {value!r}")
-    names = [f.name for f in dataclasses.fields(cls)]
+        raise ValueError(f"{entry} must be a table/dict, got {value!r}")
+    fields = dataclasses.fields(cls)
+    names = [f.name for f in fields]
     for key in value:
         if key not in names:
-            raise unknown_key_error(f"{kind} key", key, names)
-    return cls(**value)
+            raise ValueError(f"{entry}: {unknown_key_error(f'{kind} key', key, names)}")
+    for f in fields:
+        required = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+        if required and f.name not in value:
+            raise ValueError(f"{entry}: missing required key {f.name!r}")
+    try:
+        return cls(**value)
+    except ValueError as exc:
+        msg = str(exc)
+        for sep in (".", ":", " "):
+            if msg.startswith(kind + sep):
+                raise ValueError(entry + msg[len(kind) :]) from None
+        raise ValueError(f"{entry}: {msg}") from None
 
 
 def scenario_from_dict(data: dict[str, Any]) -> Scenario:
@@ -183,8 +236,15 @@ def load_scenario(path: str | Path) -> Scenario:
         import tomllib
     except ModuleNotFoundError:  # Python 3.10
         import tomli as tomllib  # type: ignore[no-redef]
-    with open(path, "rb") as fh:
-        return scenario_from_dict(tomllib.load(fh))
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{path}: not valid TOML: {exc}") from None
+    try:
+        return scenario_from_dict(data)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
 
 
 def check_scenario_fits(scenario: Scenario, field: FieldConfig) -> None:

@@ -21,7 +21,6 @@ every body, everything lies on the pitch (``ValueError`` naming the body otherwi
 
 from __future__ import annotations
 
-import difflib
 import zlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -35,6 +34,7 @@ from soccer_env.scenarios.families.opponents import adversarial, contested_ball
 from soccer_env.scenarios.families.people import crowd, sudden
 from soccer_env.scenarios.families.static import inside, open_field, static_clutter
 from soccer_env.scenarios.spec import Scenario, check_scenario_fits, check_start_overlaps
+from soccer_env.validation import closest_hint
 
 SPLITS = ("train", "validation", "test")
 ROOT_ENTROPY = 0x50CC_E12_6E4  # fixed: changing it changes every instance of every split
@@ -89,16 +89,14 @@ def family_names() -> tuple[str, ...]:
 def get_family(name: str) -> Family:
     """The family ``name``; ``ValueError`` with the closest name and the valid ones otherwise."""
     if name not in _FAMILIES:
-        close = difflib.get_close_matches(str(name), list(_FAMILIES), n=1)
-        hint = f" Did you mean {close[0]!r}?" if close else ""
+        hint = closest_hint(name, _FAMILIES)
         raise ValueError(f"unknown scenario family {name!r}.{hint} Valid: {list(_FAMILIES)}")
     return _FAMILIES[name]
 
 
 def _check_split(split: str) -> None:
     if split not in SPLITS:
-        close = difflib.get_close_matches(str(split), SPLITS, n=1)
-        hint = f" Did you mean {close[0]!r}?" if close else ""
+        hint = closest_hint(split, SPLITS)
         raise ValueError(f"split must be one of {list(SPLITS)}, got {split!r}.{hint}")
 
 
