@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from soccer_env.scenarios.families.layout import OPPONENT_KINDS, ROBOT_RADIUS, TIERS, Layout
-from soccer_env.scenarios.families.opponents import add_opponent
+from soccer_env.scenarios.families.layout import ROBOT_RADIUS, Layout
+from soccer_env.scenarios.families.opponents import add_opponent, draw_opponent
 from soccer_env.scenarios.families.people import PEOPLE, add_person, add_sudden
 from soccer_env.scenarios.families.static import add_gate, add_static, place_ball
 
@@ -30,11 +30,7 @@ def mixed(lay: Layout) -> None:
         lay.params["sudden"] = add_sudden(lay)
     opponents = []
     for _ in range(int(rng.integers(0, 3))):
-        kind, tier, side = (
-            lay.choice(OPPONENT_KINDS),
-            lay.choice(TIERS),
-            lay.choice(("near", "far")),
-        )
+        kind, tier, side = draw_opponent(lay)
         try:
             add_opponent(lay, kind, tier, robot, ball, side=side)
         except ValueError:  # crowded: no admissible start for it

@@ -52,6 +52,11 @@ def opponent_params(kind: str, tier: str) -> dict[str, Any]:
     return params
 
 
+def draw_opponent(lay: Layout) -> tuple[str, str, str]:
+    """A kind, a tier and a side ("near" or "far" of the ball) for one opponent, uniformly."""
+    return lay.choice(OPPONENT_KINDS), lay.choice(TIERS), lay.choice(("near", "far"))
+
+
 def add_opponent(
     lay: Layout,
     kind: str,
@@ -100,11 +105,7 @@ def adversarial(lay: Layout) -> None:
     ball = lay.ball_at_distance(robot, 3.0, 9.0)
     opponents = []
     for _ in range(int(rng.integers(1, 4))):
-        kind, tier, side = (
-            lay.choice(OPPONENT_KINDS),
-            lay.choice(TIERS),
-            lay.choice(("near", "far")),
-        )
+        kind, tier, side = draw_opponent(lay)
         try:
             add_opponent(lay, kind, tier, robot, ball, side=side)
         except ValueError:  # no admissible start on that side: try the other
