@@ -65,24 +65,25 @@ def perception_arg(value: str) -> str | None:
     return value
 
 
-def positive_int(value: str) -> int:
-    try:
-        n = int(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value!r}") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {n}")
-    return n
+def _int_at_least(low: int):
+    """An argparse type: an integer >= ``low``."""
+
+    def parse(value: str) -> int:
+        try:
+            n = int(value)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected an integer >= {low}, got {value!r}"
+            ) from None
+        if n < low:
+            raise argparse.ArgumentTypeError(f"must be an integer >= {low}, got {n}")
+        return n
+
+    return parse
 
 
-def seed_arg(value: str) -> int:
-    try:
-        n = int(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value!r}") from None
-    if n < 0:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {n}")
-    return n
+positive_int = _int_at_least(1)
+seed_arg = _int_at_least(0)
 
 
 def time_limit_arg(value: str) -> float:
