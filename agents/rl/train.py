@@ -18,6 +18,7 @@ import pickle
 import re
 import shutil
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -171,6 +172,13 @@ def train(cfg: TrainConfig, extra_callbacks: list[BaseCallback] | None = None) -
         buf = ckpt.with_name(f"ckpt_replay_buffer_{n}_steps.pkl")
         if cfg.algo == "sac" and buf.exists():
             model.load_replay_buffer(buf)
+        elif cfg.algo == "sac":
+            warnings.warn(
+                f"resuming SAC from {ckpt.name} without its replay buffer ({buf.name} not found; "
+                "train with --checkpoint-replay-buffer and copy that file along): the run "
+                "continues with an empty buffer, which is not the same as not stopping",
+                stacklevel=2,
+            )
     else:
         model = _build_model(cfg, venv, log / "tb")
     start = int(model.num_timesteps)
@@ -222,6 +230,8 @@ def train(cfg: TrainConfig, extra_callbacks: list[BaseCallback] | None = None) -
     norm = unwrap_vec_normalize(venv)
     if norm is not None:
         norm.save(str(log / "checkpoints" / f"ckpt_vecnormalize_{done}_steps.pkl"))
+    if cfg.checkpoint_replay_buffer and cfg.algo == "sac":
+        model.save_replay_buffer(log / "checkpoints" / f"ckpt_replay_buffer_{done}_steps.pkl")
 
     last_eval = {k: float(v[-1]) for k, v in eval_cb.metric_log.items() if v}
     rate = (done - start) / wall if wall > 0 else 0.0

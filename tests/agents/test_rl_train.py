@@ -157,3 +157,54 @@ def test_resume_continues_step_count(tmp_path):
     # Nothing left to do: resuming a finished run only re-exports it.
     again = train(cfg.replace(resume=True))
     assert again.start_timesteps == again.num_timesteps == result.num_timesteps
+
+
+class _BufferProbe(BaseCallback):
+    """Records the replay buffer's fill and first rows when (resumed) training starts."""
+
+    def _on_training_start(self) -> None:
+        buf = self.model.replay_buffer
+        self.size = buf.size()
+        self.first_obs = buf.observations[: self.size].copy()
+
+    def _on_step(self) -> bool:
+        return True
+
+
+def test_sac_resume_restores_the_replay_buffer(tmp_path):
+    cfg = tiny(
+        tmp_path,
+        "sacres",
+        algo="sac",
+        total_timesteps=1536,
+        eval_freq=0,
+        checkpoint_freq=1024,
+        checkpoint_replay_buffer=True,
+    )
+    with pytest.raises(KeyboardInterrupt):
+        train(cfg, extra_callbacks=[_Interrupt(1300)])
+    ckpt, n = last_checkpoint(cfg.log_dir)
+    assert n == 1024
+    saved_buf = ckpt.with_name("ckpt_replay_buffer_1024_steps.pkl")
+    with open(saved_buf, "rb") as fh:
+        saved = pickle.load(fh)
+    # One buffer row holds one transition per env; SB3 checkpoints inside the step callback,
+    # before that step's transitions are stored, so the checkpoint at N holds N / n_envs - 1 rows.
+    rows = 1024 // cfg.n_envs - 1
+
+    probe = _BufferProbe()
+    result = train(cfg.replace(resume=True), extra_callbacks=[probe])
+    assert result.start_timesteps == 1024
+    assert probe.size == rows == saved.size()
+    np.testing.assert_array_equal(probe.first_obs, saved.observations[:rows])
+    # The final checkpoint carries the buffer too, so a later resume continues from it.
+    last, m = last_checkpoint(cfg.log_dir)
+    assert m == result.num_timesteps
+    assert last.with_name(f"ckpt_replay_buffer_{m}_steps.pkl").exists()
+
+
+def test_sac_resume_without_buffer_warns(tmp_path):
+    cfg = tiny(tmp_path, "sacnb", algo="sac", total_timesteps=1024, eval_freq=0)
+    train(cfg)
+    with pytest.warns(UserWarning, match="without its replay buffer"):
+        train(cfg.replace(resume=True, total_timesteps=1280))
