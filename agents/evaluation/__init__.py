@@ -4,12 +4,17 @@ suite with 95% bootstrap CIs, report as tables, markdown and plots.
 
 Usage::
 
-    from agents.evaluation import evaluate, format_table
-    res = evaluate(["davg_lmpc", "straight_chaser"], ["paper_fig10", "crowd"], 10, instances=5,
-                   split="validation", workers=2, records_path="results/records.jsonl")
+    from agents.evaluation import EvalConfig, evaluate, format_table
+    res = evaluate(EvalConfig(controllers=("davg_lmpc", "straight_chaser"),
+                              scenarios=("paper_fig10", "crowd"), episodes=10, instances=5,
+                              split="validation", workers=2,
+                              records_path="results/records.jsonl"))
     print(format_table([r for r in res.summary if r["suite"] == "generalisation"]))
+
+``EvalConfig`` holds every option (the evaluation CLI is generated from its fields).
 """
 
+from agents.evaluation.config import EvalConfig
 from agents.evaluation.episode import (
     ControllerSpec,
     EpisodeRunner,
@@ -33,6 +38,7 @@ __all__ = [
     "EpisodeRunner",
     "EpisodeTask",
     "Estimate",
+    "EvalConfig",
     "EvaluationResult",
     "RecordWriter",
     "RunSettings",

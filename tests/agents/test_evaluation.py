@@ -11,6 +11,7 @@ import pytest
 import agents
 from agents import Controller
 from agents.evaluation import (
+    EvalConfig,
     comparable,
     controller_seed,
     env_seed,
@@ -32,7 +33,14 @@ def test_env_seed_is_paired_across_controllers_and_distinct_across_episodes_and_
 
 
 def test_every_controller_sees_the_same_scenario_instance():
-    res = evaluate(["random", "straight_chaser"], ["gotoball_default"], 3, **FAST)
+    res = evaluate(
+        EvalConfig(
+            controllers=["random", "straight_chaser"],
+            scenarios=["gotoball_default"],
+            episodes=3,
+            **FAST,
+        )
+    )
     by_ctrl = {}
     for r in res.records:
         by_ctrl.setdefault(r["controller"], []).append((r["episode"], r["env_seed"]))
@@ -42,12 +50,14 @@ def test_every_controller_sees_the_same_scenario_instance():
 
 def _run(**kw):
     return evaluate(
-        ["davg_lmpc", "random"],
-        ["sudden_obstacle", "gotoball_default"],
-        2,
-        base_seed=7,
-        **FAST,
-        **kw,
+        EvalConfig(
+            controllers=["davg_lmpc", "random"],
+            scenarios=["sudden_obstacle", "gotoball_default"],
+            episodes=2,
+            base_seed=7,
+            **FAST,
+            **kw,
+        )
     )
 
 
@@ -67,18 +77,35 @@ def test_identical_results_for_one_worker_two_workers_and_ray():
 
 
 def test_resumed_run_gives_the_same_summary_as_an_uninterrupted_one(tmp_path):
-    full = evaluate(["straight_chaser", "random"], ["gotoball_default"], 4, **FAST)
+    full = evaluate(
+        EvalConfig(
+            controllers=["straight_chaser", "random"],
+            scenarios=["gotoball_default"],
+            episodes=4,
+            **FAST,
+        )
+    )
     path = tmp_path / "records.jsonl"
-    evaluate(["straight_chaser", "random"], ["gotoball_default"], [0, 2], records_path=path, **FAST)
+    evaluate(
+        EvalConfig(
+            controllers=["straight_chaser", "random"],
+            scenarios=["gotoball_default"],
+            episodes=[0, 2],
+            records_path=path,
+            **FAST,
+        )
+    )
     with path.open("a") as fh:  # the process died mid-write
         fh.write('{"type": "episode", "controller": "random", "scen')
     resumed = evaluate(
-        ["straight_chaser", "random"],
-        ["gotoball_default"],
-        4,
-        records_path=path,
-        resume=True,
-        **FAST,
+        EvalConfig(
+            controllers=["straight_chaser", "random"],
+            scenarios=["gotoball_default"],
+            episodes=4,
+            records_path=path,
+            resume=True,
+            **FAST,
+        )
     )
     _same(full, resumed)
     assert resumed.resumed == 4 and full.resumed == 0
@@ -86,16 +113,26 @@ def test_resumed_run_gives_the_same_summary_as_an_uninterrupted_one(tmp_path):
     assert header["settings"]["time_limit"] == 2.0
     assert len(recs) == 8  # 4 from the first run, 4 new, the torn line dropped
     with pytest.raises(ValueError, match="resume"):
-        evaluate(["random"], ["gotoball_default"], 1, records_path=path, **FAST)
+        evaluate(
+            EvalConfig(
+                controllers=["random"],
+                scenarios=["gotoball_default"],
+                episodes=1,
+                records_path=path,
+                **FAST,
+            )
+        )
     with pytest.raises(ValueError, match="settings"):
         evaluate(
-            ["random"],
-            ["gotoball_default"],
-            1,
-            records_path=path,
-            resume=True,
-            progress=False,
-            time_limit=3.0,
+            EvalConfig(
+                controllers=["random"],
+                scenarios=["gotoball_default"],
+                episodes=1,
+                records_path=path,
+                resume=True,
+                progress=False,
+                time_limit=3.0,
+            )
         )
 
 
@@ -114,7 +151,13 @@ def test_a_controller_raising_mid_episode_is_recorded_as_failed_and_the_run_cont
     agents.register("test_exploding", Exploding, overwrite=True)
     path = tmp_path / "r.jsonl"
     res = evaluate(
-        ["test_exploding", "straight_chaser"], ["gotoball_default"], 2, records_path=path, **FAST
+        EvalConfig(
+            controllers=["test_exploding", "straight_chaser"],
+            scenarios=["gotoball_default"],
+            episodes=2,
+            records_path=path,
+            **FAST,
+        )
     )
     failed = [r for r in res.records if r["status"] == "failed"]
     assert len(failed) == 2 and all("boom at step 10" in r["error"] for r in failed)
@@ -143,11 +186,20 @@ def test_a_failed_episode_closes_the_env_it_drops_from_the_cache():
 
 def test_unknown_controller_and_scenario_names_list_the_valid_ones():
     with pytest.raises(ValueError, match="davg_lmpc"):
-        evaluate(["davg_lmcp"], ["paper_fig10"], 1, **FAST)
+        evaluate(
+            EvalConfig(controllers=["davg_lmcp"], scenarios=["paper_fig10"], episodes=1, **FAST)
+        )
     with pytest.raises(ValueError, match="paper_fig10"):
-        evaluate(["random"], ["paper_fig11"], 1, **FAST)
+        evaluate(EvalConfig(controllers=["random"], scenarios=["paper_fig11"], episodes=1, **FAST))
     with pytest.raises(ValueError, match=r"no_model|not installed"):
-        evaluate(["sb3:/nonexistent/no_model.zip"], ["paper_fig10"], 1, **FAST)
+        evaluate(
+            EvalConfig(
+                controllers=["sb3:/nonexistent/no_model.zip"],
+                scenarios=["paper_fig10"],
+                episodes=1,
+                **FAST,
+            )
+        )
 
 
 OBSTACLE_SCENARIOS = ["paper_fig10", "start_inside_obstacle", "sudden_obstacle", "crowded_ball"]
@@ -155,12 +207,14 @@ OBSTACLE_SCENARIOS = ["paper_fig10", "start_inside_obstacle", "sudden_obstacle",
 
 def test_baseline_has_fewer_collisions_than_the_straight_chaser_on_obstacle_scenarios():
     res = evaluate(
-        ["davg_lmpc", "straight_chaser"],
-        OBSTACLE_SCENARIOS,
-        2,
-        base_seed=0,
-        time_limit=15.0,
-        progress=False,
+        EvalConfig(
+            controllers=["davg_lmpc", "straight_chaser"],
+            scenarios=OBSTACLE_SCENARIOS,
+            episodes=2,
+            base_seed=0,
+            time_limit=15.0,
+            progress=False,
+        )
     )
     assert all(r["status"] == "ok" for r in res.records)
     total = {

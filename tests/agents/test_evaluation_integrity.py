@@ -19,7 +19,7 @@ import pytest
 
 import agents
 from agents import Controller
-from agents.evaluation import evaluate, read_records
+from agents.evaluation import EvalConfig, evaluate, read_records
 from agents.evaluation.checks import parse_record_pattern, safe_name
 from agents.evaluation.cli import main
 
@@ -46,25 +46,51 @@ def test_resume_refuses_a_records_file_without_a_valid_header(tmp_path, first):
     path.write_text(first + json.dumps(_record()) + "\n")
     before = path.read_text()
     with pytest.raises(ValueError, match="not a run header"):
-        evaluate(["random"], ["gotoball_default"], 1, records_path=path, resume=True, **FAST)
+        evaluate(
+            EvalConfig(
+                controllers=["random"],
+                scenarios=["gotoball_default"],
+                episodes=1,
+                records_path=path,
+                resume=True,
+                **FAST,
+            )
+        )
     assert path.read_text() == before
 
 
 def test_resume_compares_controller_kwargs_and_accepts_new_controllers(tmp_path):
     path = tmp_path / "r.jsonl"
     chaser = ("straight_chaser", {"heading_gain": 2.0})
-    evaluate([chaser], ["gotoball_default"], 1, records_path=path, **FAST)
+    evaluate(
+        EvalConfig(
+            controllers=[chaser],
+            scenarios=["gotoball_default"],
+            episodes=1,
+            records_path=path,
+            **FAST,
+        )
+    )
     with pytest.raises(ValueError, match=r"controller 'straight_chaser' was run as .*2\.0"):
         evaluate(
-            [("straight_chaser", {"heading_gain": 3.0})],
-            ["gotoball_default"],
-            1,
+            EvalConfig(
+                controllers=[("straight_chaser", {"heading_gain": 3.0})],
+                scenarios=["gotoball_default"],
+                episodes=1,
+                records_path=path,
+                resume=True,
+                **FAST,
+            )
+        )
+    res = evaluate(
+        EvalConfig(
+            controllers=[chaser, "random"],
+            scenarios=["gotoball_default"],
+            episodes=1,
             records_path=path,
             resume=True,
             **FAST,
         )
-    res = evaluate(
-        [chaser, "random"], ["gotoball_default"], 1, records_path=path, resume=True, **FAST
     )
     assert res.resumed == 1 and len(res.records) == 2
     header, _ = read_records(path)
@@ -83,7 +109,15 @@ def test_controller_kwargs_are_checked_before_any_episode_runs(tmp_path):
     ]
     for spec, message in bad:
         with pytest.raises(ValueError, match=message):
-            evaluate([spec], ["gotoball_default"], 1, records_path=path, **FAST)
+            evaluate(
+                EvalConfig(
+                    controllers=[spec],
+                    scenarios=["gotoball_default"],
+                    episodes=1,
+                    records_path=path,
+                    **FAST,
+                )
+            )
     assert not path.exists()
 
 
@@ -127,7 +161,7 @@ def test_bad_options_exit_2_without_touching_the_records_file(
     assert not new.exists()
 
 
-def test_bad_options_are_also_rejected_by_evaluate(tmp_path):
+def test_bad_options_are_rejected_by_eval_config(tmp_path):
     path = tmp_path / "r.jsonl"
     for kw, message in [
         ({"time_limit": float("nan")}, "time_limit"),
@@ -138,7 +172,16 @@ def test_bad_options_are_also_rejected_by_evaluate(tmp_path):
         ({"split": "tets"}, "Did you mean 'test'"),
     ]:
         with pytest.raises(ValueError, match=message):
-            evaluate(["random"], ["gotoball_default"], 1, records_path=path, progress=False, **kw)
+            evaluate(
+                EvalConfig(
+                    controllers=["random"],
+                    scenarios=["gotoball_default"],
+                    episodes=1,
+                    records_path=path,
+                    progress=False,
+                    **kw,
+                )
+            )
     assert not path.exists()
 
 
@@ -157,11 +200,26 @@ class Flaky(Controller):
 def test_failed_episodes_are_run_again_on_resume(tmp_path, monkeypatch):
     agents.register("test_flaky", Flaky, overwrite=True)
     path = tmp_path / "r.jsonl"
-    first = evaluate(["test_flaky"], ["gotoball_default"], 2, records_path=path, **FAST)
+    first = evaluate(
+        EvalConfig(
+            controllers=["test_flaky"],
+            scenarios=["gotoball_default"],
+            episodes=2,
+            records_path=path,
+            **FAST,
+        )
+    )
     assert [r["status"] for r in first.records] == ["failed", "failed"]
     monkeypatch.setitem(FLAKY, "fail", False)
     again = evaluate(
-        ["test_flaky"], ["gotoball_default"], 2, records_path=path, resume=True, **FAST
+        EvalConfig(
+            controllers=["test_flaky"],
+            scenarios=["gotoball_default"],
+            episodes=2,
+            records_path=path,
+            resume=True,
+            **FAST,
+        )
     )
     assert again.resumed == 0
     assert [(r["episode"], r["status"]) for r in again.records] == [(0, "ok"), (1, "ok")]
@@ -169,7 +227,14 @@ def test_failed_episodes_are_run_again_on_resume(tmp_path, monkeypatch):
     _, recs = read_records(path)
     assert [r["status"] for r in recs] == ["failed", "failed", "ok", "ok"]
     third = evaluate(
-        ["test_flaky"], ["gotoball_default"], 2, records_path=path, resume=True, **FAST
+        EvalConfig(
+            controllers=["test_flaky"],
+            scenarios=["gotoball_default"],
+            episodes=2,
+            records_path=path,
+            resume=True,
+            **FAST,
+        )
     )
     assert third.resumed == 2 and [r["status"] for r in third.records] == ["ok", "ok"]
     assert len(read_records(path)[1]) == 4
@@ -177,7 +242,15 @@ def test_failed_episodes_are_run_again_on_resume(tmp_path, monkeypatch):
 
 def test_json_lines_that_are_not_records_are_skipped_with_a_warning(tmp_path):
     path = tmp_path / "r.jsonl"
-    evaluate(["random"], ["gotoball_default"], 1, records_path=path, **FAST)
+    evaluate(
+        EvalConfig(
+            controllers=["random"],
+            scenarios=["gotoball_default"],
+            episodes=1,
+            records_path=path,
+            **FAST,
+        )
+    )
     with path.open("a") as fh:
         fh.write("[1, 2]\n")
         fh.write('{"type": "episode"}\n')
@@ -189,7 +262,16 @@ def test_json_lines_that_are_not_records_are_skipped_with_a_warning(tmp_path):
     assert lines == [3, 4, 5, 6]
     assert header is not None and len(recs) == 1
     with pytest.warns(UserWarning, match="not an episode record"):
-        res = evaluate(["random"], ["gotoball_default"], 2, records_path=path, resume=True, **FAST)
+        res = evaluate(
+            EvalConfig(
+                controllers=["random"],
+                scenarios=["gotoball_default"],
+                episodes=2,
+                records_path=path,
+                resume=True,
+                **FAST,
+            )
+        )
     assert res.resumed == 1 and len(res.records) == 2
 
 
@@ -207,12 +289,14 @@ def test_record_patterns_split_from_the_right_and_video_names_are_safe(tmp_path)
     label = "sb3:models/x:v1"
     videos = tmp_path / "v"
     res = evaluate(
-        [(label, "random", {})],
-        ["gotoball_default"],
-        2,
-        record=[f"{label}:gotoball_default:1"],
-        video_dir=videos,
-        **FAST,
+        EvalConfig(
+            controllers=[(label, "random", {})],
+            scenarios=["gotoball_default"],
+            episodes=2,
+            record=[f"{label}:gotoball_default:1"],
+            video_dir=videos,
+            **FAST,
+        )
     )
     [filmed] = [r for r in res.records if "video" in r]
     assert filmed["episode"] == 1
@@ -265,9 +349,9 @@ def test_killing_the_parent_leaves_no_worker_processes(tmp_path):
     pids_dir.mkdir()
     script = textwrap.dedent(
         """
-        from agents.evaluation import evaluate
-        evaluate(["sleepy"], ["gotoball_default"], 4, workers=2, imports=["sleepy_ctrl"],
-                 time_limit=60.0, progress=False)
+        from agents.evaluation import EvalConfig, evaluate
+        evaluate(EvalConfig(controllers=["sleepy"], scenarios=["gotoball_default"], episodes=4,
+                            workers=2, imports=["sleepy_ctrl"], time_limit=60.0, progress=False))
         """
     )
     env = {

@@ -7,8 +7,9 @@ import json
 
 import pytest
 
-from agents.evaluation import env_seed, evaluate, read_records, with_ball_known
-from agents.evaluation.cli import build_parser, main, select_scenarios
+from agents.evaluation import EvalConfig, env_seed, evaluate, read_records, with_ball_known
+from agents.evaluation.cli import main
+from agents.evaluation.config import DEFAULT_SCENARIOS, build_parser, parse_config
 from agents.evaluation.episode import ControllerSpec, EpisodeRunner, EpisodeTask, RunSettings
 from agents.evaluation.suites import FILES, GENERALISATION, LIBRARY
 from soccer_env.scenarios.families import family_names, make_instance
@@ -19,7 +20,16 @@ CHASER = ControllerSpec.parse("straight_chaser")
 
 def test_family_episodes_are_paired_instances_whose_seeds_depend_on_the_split():
     fams = ["open_field", "crowd"]
-    train = evaluate(["straight_chaser", "random"], fams, 1, instances=2, split="train", **FAST)
+    train = evaluate(
+        EvalConfig(
+            controllers=["straight_chaser", "random"],
+            scenarios=fams,
+            episodes=1,
+            instances=2,
+            split="train",
+            **FAST,
+        )
+    )
     assert all(r["status"] == "ok" for r in train.records), [r["error"] for r in train.records]
     assert len(train.records) == 2 * 2 * 2
     for r in train.records:
@@ -35,7 +45,16 @@ def test_family_episodes_are_paired_instances_whose_seeds_depend_on_the_split():
         for c in ("straight_chaser", "random")
     }
     assert seeds["straight_chaser"] == seeds["random"]  # paired across controllers
-    valid = evaluate(["straight_chaser"], fams, 1, instances=2, split="validation", **FAST)
+    valid = evaluate(
+        EvalConfig(
+            controllers=["straight_chaser"],
+            scenarios=fams,
+            episodes=1,
+            instances=2,
+            split="validation",
+            **FAST,
+        )
+    )
     train_seeds = {r["env_seed"] for r in train.records}
     assert not train_seeds & {r["env_seed"] for r in valid.records}
     assert {r["instance"] for r in valid.records} == {
@@ -44,8 +63,20 @@ def test_family_episodes_are_paired_instances_whose_seeds_depend_on_the_split():
 
 
 def test_library_env_seeds_do_not_depend_on_the_split():
-    a = evaluate(["random"], ["gotoball_default"], 2, split="train", **FAST)
-    b = evaluate(["random"], ["gotoball_default"], 2, split="test", **FAST)
+    a = evaluate(
+        EvalConfig(
+            controllers=["random"],
+            scenarios=["gotoball_default"],
+            episodes=2,
+            split="train",
+            **FAST,
+        )
+    )
+    b = evaluate(
+        EvalConfig(
+            controllers=["random"], scenarios=["gotoball_default"], episodes=2, split="test", **FAST
+        )
+    )
     assert [r["env_seed"] for r in a.records] == [r["env_seed"] for r in b.records]
     assert [r["env_seed"] for r in a.records] == [
         env_seed(0, "gotoball_default", e) for e in (0, 1)
@@ -129,8 +160,24 @@ def test_files_and_families_give_the_same_records_in_one_process_and_two_workers
 
     _scenario_toml(tmp_path / "c.toml", "my_c")
     kw = {"instances": [3], "split": "test", "scenario_files": [tmp_path / "c.toml"], **FAST}
-    one = evaluate(["random", "straight_chaser"], ["inside"], 1, workers=1, **kw)
-    two = evaluate(["random", "straight_chaser"], ["inside"], 1, workers=2, **kw)
+    one = evaluate(
+        EvalConfig(
+            controllers=["random", "straight_chaser"],
+            scenarios=["inside"],
+            episodes=1,
+            workers=1,
+            **kw,
+        )
+    )
+    two = evaluate(
+        EvalConfig(
+            controllers=["random", "straight_chaser"],
+            scenarios=["inside"],
+            episodes=1,
+            workers=2,
+            **kw,
+        )
+    )
     assert one.suites == {GENERALISATION: ["inside"], FILES: ["my_c"]}
     assert [r["status"] for r in one.records] == ["ok"] * 4
     assert [comparable(r) for r in one.records] == [comparable(r) for r in two.records]
@@ -152,7 +199,15 @@ def test_scenario_file_errors_are_clear(tmp_path):
     ]
     for files, message in cases:
         with pytest.raises(ValueError, match=message):
-            evaluate(["random"], ["dup"], 1, scenario_files=files, **FAST)
+            evaluate(
+                EvalConfig(
+                    controllers=["random"],
+                    scenarios=["dup"],
+                    episodes=1,
+                    scenario_files=files,
+                    **FAST,
+                )
+            )
     path = tmp_path / "r.jsonl"
     for files, message in cases:
         args = ["--controllers", "random", "--no-progress", "--records", str(path)]
@@ -161,12 +216,10 @@ def test_scenario_file_errors_are_clear(tmp_path):
 
 
 def _select(*argv):
-    return select_scenarios(build_parser().parse_args(list(argv)))
+    return parse_config(list(argv)).scenario_names()
 
 
-def test_cli_suite_selection(tmp_path):
-    from agents.evaluation.cli import DEFAULT_SCENARIOS
-
+def test_cli_suite_selection(tmp_path, capsys):
     f = _scenario_toml(tmp_path / "f.toml", "from_file")
     assert _select() == list(DEFAULT_SCENARIOS)
     assert _select("--scenario-file", str(f)) == ["from_file"]
@@ -182,10 +235,13 @@ def test_cli_suite_selection(tmp_path):
         *DEFAULT_SCENARIOS,
         "inside",
     ]
-    with pytest.raises(ValueError, match="--scenarios needs the library suite"):
-        _select("--suite", "generalisation", "--scenarios", "paper_fig10")
-    with pytest.raises(ValueError, match="--families needs the generalisation suite"):
-        _select("--suite", "library", "--families", "crowd")
+    for argv, message in [
+        (("--suite", "generalisation", "--scenarios", "paper_fig10"), "need the library suite"),
+        (("--suite", "library", "--families", "crowd"), "need the generalisation suite"),
+    ]:
+        with pytest.raises(SystemExit) as exc:
+            _select(*argv)
+        assert exc.value.code == 2 and message in capsys.readouterr().err
     parser = build_parser()
     assert parser.parse_args([]).split == "validation"
     assert parser.parse_args([]).instances == 10
