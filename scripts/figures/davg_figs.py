@@ -26,6 +26,7 @@ import matplotlib.pyplot as plt
 from planners.davg import DAVGConfig, DAVGPlanner
 from planners.geometry import regular_polygons
 from planners.trajectory import TrajectoryConfig, sample_path
+from scripts.figures.scenes import FIG10_GOAL, FIG10_OBSTACLES, FIG10_START
 
 FIELD = (14.0, 9.0)  # m
 
@@ -94,24 +95,14 @@ def _save(fig, out: FilePath, name: str) -> FilePath:
 
 
 def fig10(out: FilePath) -> FilePath:
-    obstacles = np.array(
-        [
-            [-3.4, -0.3, 0.8],
-            [-1.2, 1.0, 0.5],
-            [0.4, -0.5, 1.1],
-            [2.6, 0.9, 0.7],
-            [3.2, -1.4, 0.45],
-            [-1.4, -2.4, 0.6],
-        ]
-    )
     fig, ax = plt.subplots(figsize=(9, 6))
     hx, hy = FIELD[0] / 2, FIELD[1] / 2
     ax.add_patch(plt.Rectangle((-hx, -hy), FIELD[0], FIELD[1], fc="#e8f5e0", ec="k", lw=1))
     _draw(
         ax,
-        (-6.0, -0.5, 0.3),
-        (6.0, 0.8, 0.0),
-        obstacles,
+        FIG10_START,
+        FIG10_GOAL,
+        FIG10_OBSTACLES,
         DAVGConfig(n_sides=18, turn_weight=0.5),
         "Fig. 10: DAVG, 6 obstacles, 18-sided polygons",
     )

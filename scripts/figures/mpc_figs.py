@@ -26,36 +26,32 @@ from planners.davg import DAVGConfig, DAVGPlanner
 from planners.models import step
 from planners.mpc import LinearMPC, MPCConfig
 from planners.trajectory import TrajectoryConfig, path_duration, sample_path
+from scripts.figures.scenes import FIG10_GOAL, FIG10_OBSTACLES, FIG10_START
 
 FIELD = (14.0, 9.0)  # m
 # The scene of Fig. 10 (scripts/figures/davg_figs.py).
-START = (-6.0, -0.5, 0.3)
-GOAL = (6.0, 0.8, 0.0)
-OBSTACLES = np.array(
-    [
-        [-3.4, -0.3, 0.8],
-        [-1.2, 1.0, 0.5],
-        [0.4, -0.5, 1.1],
-        [2.6, 0.9, 0.7],
-        [3.2, -1.4, 0.45],
-        [-1.4, -2.4, 0.6],
-    ]
-)
 
 
 def track_fig10(extra_ticks: int = 12) -> dict[str, np.ndarray]:
     """Closed loop of the LMPC on the Fig. 10 path; returns states, commands, references, plans."""
-    path = DAVGPlanner(DAVGConfig(n_sides=18, turn_weight=0.5)).plan(START, GOAL, OBSTACLES)
+    path = DAVGPlanner(DAVGConfig(n_sides=18, turn_weight=0.5)).plan(
+        FIG10_START, FIG10_GOAL, FIG10_OBSTACLES
+    )
     cfg = MPCConfig()
     traj = TrajectoryConfig()
     n, dt = cfg.horizon, cfg.dt
-    ticks = int(np.ceil(path_duration(path.waypoints, START[2], traj, GOAL[2]) / dt)) + extra_ticks
+    ticks = (
+        int(np.ceil(path_duration(path.waypoints, FIG10_START[2], traj, FIG10_GOAL[2]) / dt))
+        + extra_ticks
+    )
     mpc = LinearMPC(cfg)
-    x = np.array(START, dtype=float)
+    x = np.array(FIG10_START, dtype=float)
     xs, cmds, refs, plans, status = [x], [], [], [], []
     for t in range(ticks):
-        ref = sample_path(path.waypoints, START[2], dt, n, traj, GOAL[2], elapsed=t * dt)
-        sol = mpc.solve(x, ref.x, ref.u, OBSTACLES)
+        ref = sample_path(
+            path.waypoints, FIG10_START[2], dt, n, traj, FIG10_GOAL[2], elapsed=t * dt
+        )
+        sol = mpc.solve(x, ref.x, ref.u, FIG10_OBSTACLES)
         x = step(x, sol.command, dt)
         xs.append(x)
         cmds.append(sol.command)
@@ -77,15 +73,15 @@ def fig12(out: FilePath) -> FilePath:
     run = track_fig10()
     xs, us, ref, dt = run["x"], run["u"], run["ref"], float(run["dt"])
     clearance = (
-        np.hypot(xs[:, None, 0] - OBSTACLES[:, 0], xs[:, None, 1] - OBSTACLES[:, 1])
-        - OBSTACLES[:, 2]
+        np.hypot(xs[:, None, 0] - FIG10_OBSTACLES[:, 0], xs[:, None, 1] - FIG10_OBSTACLES[:, 1])
+        - FIG10_OBSTACLES[:, 2]
     ).min()
     err = np.hypot(*(xs[: ref.shape[0], :2] - ref[:, :2]).T)
 
     fig, (ax, ac) = plt.subplots(1, 2, figsize=(15, 5.6), gridspec_kw={"width_ratios": [1.6, 1]})
     hx, hy = FIELD[0] / 2, FIELD[1] / 2
     ax.add_patch(plt.Rectangle((-hx, -hy), FIELD[0], FIELD[1], fc="#e8f5e0", ec="k", lw=1))
-    for ox, oy, r in OBSTACLES:
+    for ox, oy, r in FIG10_OBSTACLES:
         ax.add_patch(plt.Circle((ox, oy), r, fc="#d9534f", ec="#a12", alpha=0.45))
     wp = run["waypoints"]
     ax.plot(xs[:, 0], xs[:, 1], "-", color="#1f5fbf", lw=4, alpha=0.45, label="LMPC closed loop")
