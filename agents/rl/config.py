@@ -56,6 +56,9 @@ class TrainConfig:
     norm_obs: bool = _f(True, "normalise observations with running statistics (VecNormalize)")
     norm_reward: bool = _f(False, "normalise rewards by a running return std (ppo, recurrent_ppo)")
     frame_stack: int = _f(1, "policy input: the last k observations (VecFrameStack; 1: none)")
+    search_memory: bool = _f(
+        False, "policy input: + where the robot has looked and how long the ball is unseen"
+    )
     learning_rate: float = _f(3e-4, "optimiser step size")
     gamma: float = _f(0.99, "discount factor per control step (0.05 s)")
     net_arch: tuple[int, ...] = _f((128, 128), "hidden layer widths of actor and critic")
@@ -140,6 +143,8 @@ class TrainConfig:
             raise ValueError(
                 f"collision_penalty must be in [0, 1e3] or None, got {self.collision_penalty!r}"
             )
+        if self.search_memory and self.multiagent:
+            raise ValueError("search_memory is for the single-agent envs, not with multiagent")
         if self.multiagent and self.vec_env != "dummy":
             raise ValueError("vec_env must be 'dummy' with multiagent (one vector env per process)")
 

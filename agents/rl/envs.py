@@ -221,7 +221,17 @@ def make_single_env(
 ) -> gymnasium.Env:
     """One training env for ``cfg`` (not vectorised, not normalised). With ``scenario =
     "generalisation[:families]"`` a :class:`~agents.rl.family_env.FamilyMixture` on the
-    ``train`` split, or on ``validation`` for the evaluation env (``eval_env``)."""
+    ``train`` split, or on ``validation`` for the evaluation env (``eval_env``). With
+    ``cfg.search_memory`` the observation gains :mod:`agents.rl.search_memory`'s features."""
+    env = _base_env(cfg, render_mode, eval_env=eval_env)
+    if cfg.search_memory:
+        from agents.rl.search_memory import SearchMemory, SearchMemoryWrapper
+
+        env = SearchMemoryWrapper(env, SearchMemory.for_training(cfg.perception, cfg.n_obs_bodies))
+    return env
+
+
+def _base_env(cfg: TrainConfig, render_mode: str | None, *, eval_env: bool) -> gymnasium.Env:
     from agents.rl.family_env import FamilyMixture, parse_families
 
     families = parse_families(cfg.scenario)

@@ -32,6 +32,8 @@ import numpy as np
 
 from agents.base import Controller
 from agents.rl.envs import observation_signature, signature_mismatch, stacks_raw_frames
+from agents.rl.search_memory import SIZE as SEARCH_SIZE
+from agents.rl.search_memory import SearchMemory
 
 MODEL_FILE, STATS_FILE, CONFIG_FILE = "model.zip", "vecnormalize.pkl", "config.json"
 
@@ -92,6 +94,8 @@ class SB3Controller(Controller):
         self._mean = None if obs_mean is None else np.asarray(obs_mean, dtype=np.float64)
         self._std = None if obs_var is None else np.sqrt(np.asarray(obs_var) + epsilon)
         self._clip = float(clip_obs)
+        #: search-memory features appended to the env's observation (``train.search_memory``)
+        self.search_memory = search_memory_of(self.config)
         self._clear_memory()
 
     def _clear_memory(self) -> None:
@@ -100,6 +104,8 @@ class SB3Controller(Controller):
         self._stack = np.zeros(self.input_shape, dtype=dtype)
         self._lstm_state: tuple[np.ndarray, ...] | None = None  # None: zeros (sb3-contrib)
         self._episode_start = True
+        if self.search_memory is not None:
+            self.search_memory.reset()
 
     def reset(self, seed: int | None, info: dict[str, Any]) -> None:
         """Start an episode: forget the stacked frames and the LSTM state."""
@@ -120,6 +126,8 @@ class SB3Controller(Controller):
 
     def act(self, observation: np.ndarray, info: dict[str, Any]) -> np.ndarray:
         obs = np.asarray(observation)
+        if self.search_memory is not None and obs.shape == (self.shape[0] - SEARCH_SIZE,):
+            obs = np.concatenate([obs, self.search_memory.update(obs)]).astype(obs.dtype)
         if obs.shape != self.shape:
             k = self.config.get("observation", {}).get("n_obs_bodies")
             raise ValueError(
@@ -143,6 +151,15 @@ class SB3Controller(Controller):
             action, _ = self.model.predict(x, deterministic=self.deterministic)
         self._episode_start = False
         return np.clip(np.asarray(action, dtype=np.float32).reshape(-1), -1.0, 1.0)
+
+
+def search_memory_of(config: dict[str, Any]) -> SearchMemory | None:
+    """The :class:`~agents.rl.search_memory.SearchMemory` a saved model was trained with (its
+    ``train.search_memory``, perception preset and K), or None."""
+    train = config.get("train", {})
+    if not train.get("search_memory", False):
+        return None
+    return SearchMemory.for_training(train.get("perception"), int(train.get("n_obs_bodies", 6)))
 
 
 def frame_stack_of(config: dict[str, Any], source: str | Path = CONFIG_FILE) -> int:
@@ -296,6 +313,8 @@ def load_sb3_controller(
     # The signature describes one frame; a frame-stacked model's input is k frames long.
     k = frame_stack_of(config, config_path)
     env_shape = list(expected["shape"])
+    if config.get("train", {}).get("search_memory", False) and env_shape:
+        env_shape = [env_shape[0] + SEARCH_SIZE]  # the features are part of every frame
     want = [env_shape[0] * k, *env_shape[1:]] if env_shape else env_shape
     shape = tuple(model.observation_space.shape)
     if list(shape) != want:  # no config, or a config that does not match
