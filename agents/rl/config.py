@@ -38,7 +38,8 @@ class TrainConfig:
     env_id: str = _f("soccer_env/GoToBall-v0", "Gymnasium id: soccer_env/GoToBall-v0 | Match-v0")
     scenario: str = _f(
         "rl_mix",
-        "training scenario: an agents.rl.envs preset, generalisation[:families] or a library name",
+        "training scenario: an agents.rl.envs preset, generalisation[:families], a library name, "
+        "or generalisation[:families]+PRESET[@share] (share of PRESET episodes, default 0.25)",
     )
     opponent: str = _f("interceptor", "behaviour of the scripted red robot(s) in the rl_* presets")
     opponent_tier: str = _f("medium", "skill tier of scripted opponents: easy | medium | hard")

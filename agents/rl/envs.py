@@ -231,10 +231,20 @@ def make_single_env(
     return env
 
 
-def _base_env(cfg: TrainConfig, render_mode: str | None, *, eval_env: bool) -> gymnasium.Env:
+def _base_env(
+    cfg: TrainConfig, render_mode: str | None, *, eval_env: bool, scenario: str | None = None
+) -> gymnasium.Env:
     from agents.rl.family_env import FamilyMixture, parse_families
+    from agents.rl.mixed_env import SceneMixture, parse_mixture
 
-    families = parse_families(cfg.scenario)
+    scenario = cfg.scenario if scenario is None else scenario
+    mixture = parse_mixture(scenario)
+    if mixture is not None:
+        fams, preset, share = mixture
+        first = _base_env(cfg, render_mode, eval_env=eval_env, scenario=fams)
+        second = _base_env(cfg, render_mode, eval_env=eval_env, scenario=preset)
+        return SceneMixture(first, second, share)
+    families = parse_families(scenario)
     if families is not None:
         return FamilyMixture(
             cfg.env_id,
@@ -248,7 +258,7 @@ def _base_env(cfg: TrainConfig, render_mode: str | None, *, eval_env: bool) -> g
         )
     return ScenarioMixture(
         cfg.env_id,
-        preset_scenarios(cfg.scenario, cfg.opponent, cfg.opponent_tier),
+        preset_scenarios(scenario, cfg.opponent, cfg.opponent_tier),
         perception=cfg.perception,
         tier=cfg.opponent_tier,
         n_obs_bodies=cfg.n_obs_bodies,
