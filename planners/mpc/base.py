@@ -16,6 +16,9 @@ from planners.mpc.qp_layout import QPLayout
 from planners.mpc.qp_solver import OSQPInstance
 
 _TWO_PI = 2.0 * np.pi
+# What the numerics of a tick may raise on extreme (finite) data: an eigendecomposition that does
+# not converge, float overflow in Python arithmetic (math.*, float ** int).
+NUMERICAL_FAILURES = (np.linalg.LinAlgError, ArithmeticError)
 
 
 def _check(name: str, value: object, shape: tuple[int, ...]) -> np.ndarray:
@@ -129,23 +132,26 @@ class CfMPCBase(ABC):
         ``(x, y, R_j)`` with ``R_j`` the full keep-out radius (robot + obstacle + margin). With
         more than ``max_obstacles`` rows, the nearest ones are used and the others' slack is NaN.
 
-        Raises ValueError only for bad arguments; a solver failure returns status FAILED and the
-        fallback inputs (see :class:`MPCSolution`).
+        Raises ValueError only for bad arguments; a numerical failure of the solver (see
+        ``NUMERICAL_FAILURES``) returns status FAILED and the fallback inputs (see
+        :class:`MPCSolution`). Any other exception, a bug or the caller's own (a timeout, an
+        interrupt), propagates.
         """
         t0 = time.perf_counter()
         x0a, xr_in, ur, obs = self._validate(x0, x_ref, u_ref, obstacles)
         xr = unwrap_reference(x0a, xr_in)
         try:
-            return self._solve(x0a, xr, ur, obs, t0)
-        except Exception:  # never raise inside the control loop: status FAILED + fallback
+            with np.errstate(all="ignore"):  # overflow to inf / NaN is handled as a failure
+                return self._solve(x0a, xr, ur, obs, t0)
+        except NUMERICAL_FAILURES:  # never raise on bad numbers: status FAILED + fallback
             return self._fallback(x0a, xr, obs.shape[0], 0, t0)
 
     @abstractmethod
     def _solve(
         self, x0: np.ndarray, xr: np.ndarray, ur: np.ndarray, obs: np.ndarray, t0: float
     ) -> MPCSolution:
-        """The tick on checked arguments (``xr`` unwrapped, ``t0`` the start time); may raise,
-        :meth:`solve` turns that into the fallback."""
+        """The tick on checked arguments (``xr`` unwrapped, ``t0`` the start time); may raise
+        ``NUMERICAL_FAILURES``, which :meth:`solve` turns into the fallback."""
 
     def _validate(
         self, x0: object, x_ref: object, u_ref: object, obstacles: object

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
+
+SQP_STARTS = ("warm", "reference", "lmpc", "stop")  # NMPC initial guesses, see MPCConfig
 
 Matrix3 = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
 
@@ -71,6 +74,17 @@ class MPCConfig:
     sqp_exact_hessian: bool = True  # QP Hessian = convexified Lagrangian Hessian (constraint
     # curvature from the QP multipliers); False: Gauss-Newton (cost Hessian only)
     real_time: bool = False  # NMPC real-time iteration: one SQP step from the shifted warm start
+    sqp_starts: tuple[str, ...] = ("warm", "reference", "stop")  # NMPC initial guesses, in order
+    # (NonlinearMPC docstring): "warm" (previous solution shifted), "reference" (clipped u_ref),
+    # "lmpc" (the convex LMPC's solution), "stop" (u = 0). The lowest-cost result is kept; starts
+    # after the first run only when it leaves a collision row active on a tick that does not
+    # continue the previous one
+    sqp_iter_budget: int = 60  # SQP iterations per NMPC solve over all starts (each start also
+    # stops at sqp_max_iter): a bound on the work that, unlike time_budget, is deterministic
+    time_budget: float | None = None  # s, wall-clock per NMPC solve (on a robot: at most the
+    # 50 ms control period); when reached, the best iterate so far is returned (status
+    # TIME_LIMIT if that iterate was cut short). None (default): no clock, so that results depend
+    # on the data only, not on the machine's load
     _Q: np.ndarray = field(init=False, repr=False, compare=False)
     _R: np.ndarray = field(init=False, repr=False, compare=False)
 
@@ -83,7 +97,13 @@ class MPCConfig:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-        for name in ("max_obstacles", "osqp_max_iter", "osqp_check_termination", "sqp_max_iter"):
+        for name in (
+            "max_obstacles",
+            "osqp_max_iter",
+            "osqp_check_termination",
+            "sqp_max_iter",
+            "sqp_iter_budget",
+        ):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
@@ -96,7 +116,24 @@ class MPCConfig:
                 raise ValueError(
                     f"{name} must be a bool (True or False), got {getattr(self, name)!r}"
                 )
+        starts = self.sqp_starts
+        if isinstance(starts, str) or not isinstance(starts, tuple | list) or not starts:
+            raise ValueError(
+                f"sqp_starts must be a non-empty tuple of {SQP_STARTS}, got {starts!r}"
+            )
+        for name in starts:
+            if name not in SQP_STARTS or list(starts).count(name) > 1:
+                close = difflib.get_close_matches(str(name), SQP_STARTS, n=1)
+                hint = f" (did you mean {close[0]!r}?)" if close and name not in SQP_STARTS else ""
+                raise ValueError(
+                    f"sqp_starts must name each of {SQP_STARTS} at most once, got {starts!r}{hint}"
+                )
+        tb = self.time_budget
+        number = isinstance(tb, int | float) and not isinstance(tb, bool)
+        if tb is not None and not (number and math.isfinite(tb) and tb > 0):
+            raise ValueError(f"time_budget must be None or a finite number of s > 0, got {tb!r}")
         set_ = object.__setattr__
+        set_(self, "sqp_starts", tuple(starts))
         set_(self, "Q", _as_matrix3("Q", self.Q))
         set_(self, "R", _as_matrix3("R", self.R))
         set_(self, "u_min", _as_vector3("u_min", self.u_min))
@@ -126,6 +163,7 @@ class MPCStatus(str, Enum):
     # sqp_tol (real-time: QP solved)
     INACCURATE = "solved_inaccurate"  # OSQP reported an inaccurate solution; used as is
     MAX_ITER = "max_iterations"  # NMPC: SQP iteration limit reached; last iterate returned
+    TIME_LIMIT = "time_limit"  # NMPC: time_budget reached; the best iterate so far returned
     FAILED = "failed"  # QP failed: fallback (shifted previous solution, else stop)
 
 
@@ -139,7 +177,7 @@ class MPCSolution:
         because more than ``max_obstacles`` were passed.
     :ivar cost: objective ``J`` of eq. (1) at (x, u, slack).
     :ivar status: :class:`MPCStatus`.
-    :ivar iterations: OSQP iterations (LMPC) or SQP iterations (NMPC).
+    :ivar iterations: OSQP iterations (LMPC) or SQP iterations over all starts (NMPC).
     :ivar solve_time: wall-clock seconds of the whole ``solve`` call.
     """
 

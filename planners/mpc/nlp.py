@@ -132,3 +132,102 @@ class NLPTerms:
         dual = float(np.abs(aty).max())
         comp = np.minimum(np.maximum(y, lo), up)
         return max(prim, dual, float(np.abs(comp).max()))
+
+
+_EIG_FLOOR = 1e-2  # least eigenvalue of each Hessian block of the SQP's QP (cost per unit^2)
+# Flat offsets in a 6x6 block over (x, y, theta, vx, vy, omega) of the curvature terms:
+# (0,0) (1,1) (2,2) (2,3) (2,4) (3,2) (4,2).
+_CURV = np.array([0, 7, 14, 15, 16, 20, 26])
+
+
+class LagrangianHessian:
+    """The step QP's ``P`` data: the Lagrangian Hessian at an iterate, convexified blockwise.
+
+    OSQP's sign convention: the Lagrangian is ``J + y'g`` (``y <= 0`` on active lower bounds).
+    Collision row (k, j) adds ``2 y_kj I`` on ``(x_k, y_k)``; dynamics row k adds
+    ``-nu_k' d2 f/d(theta_k, u_k)^2`` (entries theta-theta, theta-vx, theta-vy). The curved blocks
+    (see ``QPLayout._hessian_pattern``) are used as is when their eigenvalues are >= ``_EIG_FLOOR``
+    (the usual case; tested in closed form when Q and R allow, see :meth:`_fast_pd_test`); else
+    every block's eigenvalues are clipped to at least ``_EIG_FLOOR`` (measured better than
+    reflecting them, ``|w|``, than shifting the block by a multiple of I, or than Gauss-Newton on
+    that block).
+    """
+
+    def __init__(self, lay: QPLayout) -> None:
+        n = lay.horizon
+        self.lay, self.n = lay, n
+        self.data = lay.p_base.copy()
+        self._zero_n = np.zeros(n)
+        self._fast_pd = self._fast_pd_test()
+        # P data positions of the curvature entries: (x, y) of X_1..X_N (blocks 1..N-1, then
+        # the last block (X_N, u_0)); theta-theta, theta-vx, theta-vy of blocks 1..N-1.
+        curv = lay.p_curv.reshape(n - 1, 5)
+        self._p_xy = np.stack(
+            [np.append(curv[:, 0], lay.p_curv_last[0]), np.append(curv[:, 1], lay.p_curv_last[1])]
+        )
+        self._p_th = curv[:, 2:].T.copy()  # (3, N-1)
+        self._base_xy, self._base_th = lay.p_base[self._p_xy], lay.p_base[self._p_th]
+
+    def _fast_pd_test(self) -> tuple[float, float, np.ndarray, np.ndarray] | None:
+        """Constants of a closed-form positive-definiteness test of the curved Hessian blocks,
+        or None when the cost Hessian couples (x, y), (theta, vx, vy) and omega (then every
+        curved QP uses the eigendecomposition). Returns (least lam2 for the position part,
+        B_tt - floor, B_t(vx, vy), inverse of B_(vx, vy) - floor I)."""
+        b, f = self.lay.block6, _EIG_FLOOR
+        split = np.allclose(b[:2, 2:], 0.0) and np.allclose(b[5, :5], 0.0)
+        b_vv = b[3:5, 3:5] - f * np.eye(2)
+        if not split or b[5, 5] < f or np.linalg.eigvalsh(b_vv).min() <= 0.0:
+            return None
+        lam_min = f - float(np.linalg.eigvalsh(b[:2, :2]).min())
+        return lam_min, float(b[2, 2] - f), b[2, 3:5].copy(), np.linalg.inv(b_vv)
+
+    def write(self, it: Iterate, nlp: NLPTerms, y: np.ndarray | None) -> np.ndarray:
+        """P data at ``it`` (``nlp`` linearised there last) with multipliers ``y``; ``y`` None:
+        Gauss-Newton, the cost Hessian alone."""
+        lay, n = self.lay, self.n
+        data = self.data
+        data[:] = lay.p_base
+        if y is None:
+            return data
+        used = nlp.used
+        if used:
+            y_obs = y[lay.r_obs : lay.r_ub].reshape(n, -1)[:, :used]
+            lam2 = np.minimum(y_obs, 0.0).sum(axis=1)
+            lam2 *= 2.0
+        else:
+            lam2 = self._zero_n
+        # Dynamics rows k = 1..N-1 (row 0 is linear in u_0). With positions complex, f_d's
+        # position part is p + exp(i theta) v dt, so (rot = exp(i theta) dt, c = conj(nu) rot)
+        # theta-theta: Re(c v), theta-vx: Im(c), theta-vy: Re(c).
+        nu = y[3 : 3 * n].reshape(n - 1, 3)[:, :2].view(np.complex128)[:, 0]
+        c = np.conj(nu)
+        c *= nlp.rot[1:]
+        h_tt = (c * it.vel[1:]).real
+        fast = self._fast_pd
+        if fast is not None and lam2.min() >= fast[0]:
+            # Exact test of eigenvalues >= _EIG_FLOOR when the cost Hessian splits into
+            # (x, y) | (theta, vx, vy) | omega: (x, y) gets lam2 I; (theta, vx, vy) by the
+            # Schur complement of its (vx, vy) part.
+            _, b_tt, b_tv, inv_vv = fast
+            g0, g1 = c.imag + b_tv[0], c.real + b_tv[1]
+            quad = (inv_vv[0, 0] * g0) * g0
+            quad += (2.0 * inv_vv[0, 1] * g0 + inv_vv[1, 1] * g1) * g1
+            if (h_tt - quad).min() >= -b_tt:
+                data[self._p_xy] = self._base_xy + lam2
+                th = self._base_th.copy()
+                th[0] += h_tt
+                th[1] += c.imag
+                th[2] += c.real
+                data[self._p_th] = th
+                return data
+        full = np.zeros((n, 7))  # in the order of _CURV
+        full[:, 0] = full[:, 1] = lam2
+        full[:-1, 2] = h_tt
+        full[:-1, 3] = full[:-1, 5] = c.imag
+        full[:-1, 4] = full[:-1, 6] = c.real
+        blk = np.tile(lay.block6, (n, 1, 1))
+        blk.reshape(n, 36)[:, _CURV] += full
+        w, v = np.linalg.eigh(blk)
+        blk = (v * np.maximum(w, _EIG_FLOOR)[..., None, :]) @ np.swapaxes(v, -1, -2)
+        data[lay.p_dst] = blk.reshape(-1)[lay.p_src]
+        return data

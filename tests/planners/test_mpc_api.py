@@ -40,6 +40,14 @@ def straight(n: int = 10, speed: float = 1.0):
         ({"osqp_scaling": -1}, "osqp_scaling"),
         ({"sqp_exact_hessian": None}, "sqp_exact_hessian"),
         ({"real_time": "False"}, "real_time"),
+        ({"sqp_starts": "warm"}, "sqp_starts"),
+        ({"sqp_starts": ()}, "sqp_starts"),
+        ({"sqp_starts": ("warm", "refrence")}, "did you mean 'reference'"),
+        ({"sqp_starts": ("stop", "stop")}, "sqp_starts"),
+        ({"sqp_iter_budget": 0}, "sqp_iter_budget"),
+        ({"time_budget": 0.0}, "time_budget"),
+        ({"time_budget": float("inf")}, "time_budget"),
+        ({"time_budget": True}, "time_budget"),
     ],
 )
 def test_config_rejects_bad_values_naming_the_field(kwargs, field):
@@ -250,8 +258,8 @@ def test_nmpc_qp_hessian_is_the_lagrangian_hessian():
         y[lay.r_obs : lay.r_ub] = -np.abs(y[lay.r_obs : lay.r_ub]) * 0.1
         it.w[:] = w
         nlp.linearise(it)
-        mpc._hessian(it, y)
-        upper = sp.csc_matrix((mpc._p_data, lay.p_wide.indices, lay.p_wide.indptr)).toarray()
+        mpc._hess.write(it, nlp, y)
+        upper = sp.csc_matrix((mpc._hess.data, lay.p_wide.indices, lay.p_wide.indptr)).toarray()
         h_qp = upper + np.triu(upper, 1).T
         eps, h_fd = 1e-6, np.zeros_like(h_qp)
         for i in range(lay.n_var):

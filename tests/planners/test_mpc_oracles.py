@@ -16,6 +16,8 @@ import pytest
 
 from planners.models import rollout
 from planners.mpc import LinearMPC, MPCConfig, MPCStatus, NonlinearMPC
+from scripts.bench.mpc import IpoptNMPC
+from scripts.bench.nmpc import random_instance
 from tests.planners.mpc_oracles import lmpc_cvxpy, nmpc_ipopt
 
 TIGHT = MPCConfig(
@@ -86,3 +88,27 @@ def test_lmpc_oracle_sees_the_obstacle_constraint():
 
 def _with_horizon(n: int) -> MPCConfig:
     return replace(TIGHT, horizon=n)
+
+
+def test_nmpc_finds_an_optimum_no_worse_than_ipopt_on_random_instances():
+    """Random instances with circles centred within R of the reference (the reference often runs
+    through a circle, so there are several local optima): the NMPC, cold and warm-started from an
+    unrelated previous solve, lands no worse than IPOPT from the reference (1e-3 relative) on
+    almost every instance. A single start (the previous solver) fails this: 5 of these 40
+    instances worse cold (up to 1.34 x), 8 warm (up to 12 x)."""
+    cfg = MPCConfig(max_obstacles=4)
+    warm = NonlinearMPC(cfg)
+    ipopt: dict[int, IpoptNMPC] = {}
+    cold_ratio, warm_ratio = [], []
+    for i in range(40):
+        x0, x_ref, u_ref, obs = random_instance(np.random.default_rng(1000 + i))
+        oracle = ipopt.setdefault(obs.shape[0], IpoptNMPC(cfg, obs.shape[0]))
+        oracle.prev_u = None  # from the rollout of the clipped u_ref
+        ref = oracle.solve(x0, x_ref, u_ref, obs)
+        cold = NonlinearMPC(cfg).solve(x0, x_ref, u_ref, obs)
+        assert cold.ok
+        cold_ratio.append(cold.cost / ref)
+        warm_ratio.append(warm.solve(x0, x_ref, u_ref, obs).cost / ref)
+    for ratio in (np.array(cold_ratio), np.array(warm_ratio)):
+        assert np.mean(ratio <= 1.001) >= 0.92, np.round(ratio, 3)
+        assert ratio.max() <= 1.5, np.round(ratio, 3)
