@@ -53,6 +53,8 @@ class SearchParams:
     :ivar occlusion: a view pose's gain counts only the unseen cells not in the shadow of a
         known body (perceived or remembered) as seen from that pose; off: every unseen cell in
         its wedge (a view behind a body scores as if the body were not there).
+    :ivar walk_gain: a view pose's gain also counts the unseen cells the camera sweeps on the
+        straight walk there (facing the walk, at its middle and its end).
     """
 
     speed: float = 1.2
@@ -67,6 +69,7 @@ class SearchParams:
     inset: float = 0.5
     mark_every: int = 2
     occlusion: bool = False
+    walk_gain: bool = False
 
 
 TURN_STEP = math.pi / 4  # rad, granularity of the on-the-spot turn candidates
@@ -89,7 +92,7 @@ class ActiveSearch:
         ys = _centred_lattice(half_w, p.spacing)
         gx, gy = np.meshgrid(xs, ys, indexing="ij")
         pts = np.column_stack((gx.ravel(), gy.ravel()))
-        heads = wrap_angle(2.0 * np.pi * np.arange(p.n_headings) / p.n_headings)
+        heads = np.asarray(wrap_angle(2.0 * np.pi * np.arange(p.n_headings) / p.n_headings))
         self._positions = pts  # (p, 2): candidate c stands at position c // n_headings
         #: (c, 3) candidate view poses (x, y, heading).
         self.candidates = np.column_stack(
@@ -188,6 +191,8 @@ class ActiveSearch:
         here[idx[shadowed(m.centres[idx], pose, occluders)]] = False
         turn_score = self.turn_gains(pose, here) * area / (turn_time + p.overhead)
         gains = self._views @ unseen.astype(np.float32)
+        if p.walk_gain:
+            gains = self._with_walk(pose, unseen)
         cand = self.candidates
         dx, dy = cand[:, 0] - pose[0], cand[:, 1] - pose[1]
         dist = np.hypot(dx, dy)
@@ -220,10 +225,11 @@ class ActiveSearch:
             mine = self.goal // n_head
             order = np.concatenate(([mine], order[order != mine]))
         out = view_score.copy()
+        final = self._views @ unseen.astype(np.float32)
         scale = np.divide(
             view_score,
-            self._views @ unseen.astype(np.float32),
-            where=view_score > 0,
+            final,
+            where=(view_score > 0) & (final > 0),
             out=np.zeros_like(view_score),
         )  # score per unseen cell in view
         best, batch = 0.0, 4
@@ -235,6 +241,26 @@ class ActiveSearch:
             out[rows] = self._occluded_gains(unseen, occluders, pos).ravel() * scale[rows]
             best = max(best, float(out[rows].max()))
         return out
+
+    def _with_walk(self, pose: np.ndarray, unseen: np.ndarray) -> np.ndarray:
+        """(c,) unseen cells in each view pose's wedge or in the wedges facing the walk there
+        at its middle and its end."""
+        m, p = self.map, self.params
+        idx = np.flatnonzero(unseen)
+        c = m.centres[idx]
+        d = self._positions - pose[:2]
+        way = np.arctan2(d[:, 1], d[:, 0])
+        cw, sw = np.cos(way)[:, None], np.sin(way)[:, None]
+        cos_half = math.cos(0.5 * m.fov)
+        walk = np.zeros((len(d), len(idx)), dtype=bool)
+        for f in (0.5, 1.0):
+            rx = c[None, :, 0] - (pose[0] + f * d[:, 0])[:, None]
+            ry = c[None, :, 1] - (pose[1] + f * d[:, 1])[:, None]
+            r = np.hypot(rx, ry)
+            walk |= (r <= m.view_range) & (rx * cw + ry * sw >= r * cos_half)
+        walk[np.hypot(d[:, 0], d[:, 1]) <= p.arrive] = False  # no walk: the turn only
+        seen_there = (self._views[:, idx] > 0) | np.repeat(walk, p.n_headings, axis=0)
+        return seen_there.sum(axis=1).astype(np.float32)
 
     def _occluded_gains(
         self, unseen: np.ndarray, occluders: np.ndarray, positions: np.ndarray | None = None

@@ -77,6 +77,8 @@ class BaselineConfig:
         grows as the robot walks).
     :ivar search_occlusion: active: score a view pose by the unseen cells the known bodies do
         not hide from it (off: the whole wedge, bodies ignored).
+    :ivar search_walk: active: a view pose's gain also counts what the camera sweeps on the
+        walk there (facing the walk, at its middle and end); off: the view pose's wedge only.
     :ivar search_turn_rate: active: turn rate on the spot while scanning [rad/s], > 0; ``None``:
         the robot's ``omega_max``.
     :ivar memory: how long bodies that left the camera's view stay obstacles [s], >= 0 (0: off);
@@ -102,7 +104,9 @@ class BaselineConfig:
         10.4 -> 8.6 s. The old baseline (docs/results.md before issue 12) is
         ``search="pattern"``, ``search_occlusion=False``,
         ``trajectory=TrajectoryConfig(nominal_speed=1.2, turn_rate=1.5)``,
-        ``contest_distance=0`` (:data:`OLD_BASELINE`).
+        ``contest_distance=0`` (:data:`OLD_BASELINE`). The second pass (the rolled-on ball,
+        the free-side goal, the guarded search turn, route hysteresis, ``contest_speed`` 1.0)
+        is measured in docs/baseline.md.
     :ivar near_speed: speed profile: the reference's cap at a waypoint on a keep-out boundary
         [m/s], > 0 (1.2: the old constant speed, with which the library's collisions were
         measured); the cap rises linearly to none at ``near_distance``.
@@ -116,7 +120,46 @@ class BaselineConfig:
         comes within this of it, the last ``contest_distance`` of the path to it is walked at
         ``contest_speed`` at most [m], >= 0 (0: off). Opponents at the ball move with it and
         into the robot's way; arriving slower leaves the MPC time to keep out of them.
-    :ivar contest_speed: speed profile: the cap of that last stretch [m/s], > 0.
+    :ivar contest_speed: speed profile: the cap of that last stretch [m/s], > 0. 1.0 (0.6
+        before the free-side goal): with the goal on the ball's free side the stretch no
+        longer ends inside a keep-out circle, and on validation 1.0 against 0.6 gave
+        contested_ball success 1.0 / 0.9, collisions 0.4 / 0.5 per episode and a median
+        4.7 / 5.2 s to the ball (the opponents at the ball took it away from a slower robot).
+    :ivar ball_predict: a ball seen rolling that leaves the view is looked for where it has
+        rolled to (its velocity fitted to the last sightings, slowed by the pitch's rolling
+        resistance; :mod:`agents.baseline.ball_track`) until that place has been looked at,
+        instead of where it was last seen. A ball kicked past the robot is otherwise searched
+        for from nothing (on ``opponent_crossing`` the search turned the long way round).
+    :ivar ball_window: ball_predict: sightings this recent give the velocity [s], > 0 (0.5:
+        ~10 sightings at 20 Hz; a line fit over them has a speed error ~0.15 m/s at 2 m).
+    :ivar ball_min_speed: ball_predict: a fitted ball speed below this is taken as standing
+        [m/s], >= 0 (0.6: four times that error; a kicked ball rolls at 1-4 m/s).
+    :ivar free_side: when a keep-out circle covers the ball, walk to the nearest point of its
+        free side (:mod:`agents.baseline.free_side`): within reach of the ball and outside the
+        planner's polygons, or, when the whole reach disc is covered, the point nearest the
+        ball outside them (wait at the cluster's edge instead of pushing in).
+    :ivar free_side_gap: free_side: the reach disc's radius is robot radius + ball radius +
+        this [m], >= 0 (0.05: the env counts the ball reached at an edge gap of 0.15 m; the
+        other 0.10 m is ~2.5 sigma of the ball estimate's error at 0.5 m range).
+    :ivar free_side_wait: free_side: when moving bodies cover the whole reach disc, wait at the
+        nearest free point outside it (off: walk to the ball as without ``free_side``).
+    :ivar spin_guard: a search turn on the spot with a keep-out boundary nearer than this is
+        tracked by the cf-MPC (stand, heading ramping) so its constraints keep bodies off the
+        turning robot [m], >= 0 (0: always the plain turn, as before). 1.0: a body walking at
+        1.5 m/s closes it in ~0.7 s, under three of the MPC's 0.25 s steps; farther ones leave
+        its constraints slack over the first steps, and the plain turn skips the QP.
+    :ivar switch_cost: hysteresis between routes: a fresh DAVG plan that takes another route
+        (homotopy class) than the current path replaces it only when it is cheaper by more
+        than this [m of DAVG cost] and the current one still clears the keep-out circles
+        less ``margin`` (the bodies themselves stay out;
+        :func:`agents.baseline.replan.held_path`), >= 0 (0: the paper's plain every-tick
+        optimum). 0.3: a body 2 m ahead is placed with ~0.09 m error per axis, which moves the
+        two routes' costs apart by up to ~2 x 0.09 m from tick to tick; 0.3 m is about 1.7
+        sigma of that difference and costs at most 0.15 s at 2 m/s.
+    :ivar predict_horizon: a body seen moving (faster than the memory's ``predict_speed``,
+        0.5 m/s) gets a second keep-out circle where it will be after this long at its
+        perceived velocity [s], >= 0 (0: off). Both DAVG and the cf-MPC keep out of it, so the
+        robot does not walk into where a person or an opponent is going.
     :ivar mpc: the tracker's settings; ``None``: defaults with ``max_obstacles`` 4 (LMPC) or 8
         (NMPC) nearest keep-out circles as the MPC's collision constraints.
     """
@@ -143,6 +186,7 @@ class BaselineConfig:
     search_hysteresis: float = 0.25
     search_period: float = 0.5  # s
     search_occlusion: bool = True
+    search_walk: bool = False
     search_turn_rate: float | None = None  # rad/s; None: info["robot"]["limits"]["omega_max"]
     memory: float = 3.0  # s
     memory_moving: float = 0.5  # s
@@ -159,7 +203,16 @@ class BaselineConfig:
     near_distance: float = 0.5  # m
     moving_lookahead: float = 0.0  # s
     contest_distance: float = 1.0  # m
-    contest_speed: float = 0.6  # m/s
+    contest_speed: float = 1.0  # m/s
+    ball_predict: bool = True
+    ball_window: float = 0.5  # s
+    ball_min_speed: float = 0.6  # m/s
+    free_side: bool = True
+    free_side_gap: float = 0.05  # m
+    free_side_wait: bool = True
+    spin_guard: float = 1.0  # m
+    switch_cost: float = 0.3  # m
+    predict_horizon: float = 0.0  # s
     # None: MPCConfig(max_obstacles=4) for the LMPC, 8 for the NMPC. The LMPC's 4 nearest
     # keep-out circles are its collision constraints (DAVG plans around all of them): on the
     # 840-episode report its records were identical to 8 slots, and with 8 perceived bodies its
@@ -201,6 +254,12 @@ class BaselineConfig:
             ("moving_lookahead", False),
             ("contest_distance", False),
             ("contest_speed", True),
+            ("ball_window", True),
+            ("ball_min_speed", False),
+            ("free_side_gap", False),
+            ("spin_guard", False),
+            ("switch_cost", False),
+            ("predict_horizon", False),
         ):
             v = getattr(self, name)
             if not _number(v) or (v <= 0 if lo_open else v < 0):
@@ -222,8 +281,16 @@ class BaselineConfig:
         if not ok:
             raise ValueError(f"search_points must be finite (x, y) pairs [m], got {sp!r}")
         object.__setattr__(self, "search_points", tuple((float(x), float(y)) for x, y in sp))
+        if not isinstance(self.search_walk, bool):
+            raise ValueError(f"search_walk must be a bool, got {self.search_walk!r}")
         if not isinstance(self.search_occlusion, bool):
             raise ValueError(f"search_occlusion must be a bool, got {self.search_occlusion!r}")
+        if not isinstance(self.free_side_wait, bool):
+            raise ValueError(f"free_side_wait must be a bool, got {self.free_side_wait!r}")
+        if not isinstance(self.free_side, bool):
+            raise ValueError(f"free_side must be a bool, got {self.free_side!r}")
+        if not isinstance(self.ball_predict, bool):
+            raise ValueError(f"ball_predict must be a bool, got {self.ball_predict!r}")
         if not isinstance(self.memory_predict, bool):
             raise ValueError(f"memory_predict must be a bool, got {self.memory_predict!r}")
         if not isinstance(self.kick, bool):
@@ -257,4 +324,9 @@ OLD_BASELINE = {
     "search_occlusion": False,
     "trajectory": TrajectoryConfig(nominal_speed=1.2, turn_rate=1.5),
     "contest_distance": 0.0,
+    "ball_predict": False,
+    "free_side": False,
+    "spin_guard": 0.0,
+    "switch_cost": 0.0,
+    "predict_horizon": 0.0,
 }

@@ -29,8 +29,13 @@ True)``) capped near bodies and on the last stretch to a contested ball (``conte
 ``BaselineConfig(**OLD_BASELINE)`` is the baseline before it, bit-identically. Options, off:
 caps earlier for moving bodies (``moving_lookahead``), a range-dependent margin
 (``margin_per_m``), a constant-velocity memory of bodies out of view (``memory_predict``,
-``memory_moving``). The goal choice lives in
-:mod:`agents.baseline.goal`, the reference timing in :mod:`agents.baseline.reference`.
+``memory_moving``), constant-velocity circles for moving bodies (``predict_horizon``). Its second
+pass (docs/baseline.md): a ball seen rolling out of view is looked for where it rolled
+(``ball_predict``), a ball covered by keep-out circles is approached from its free side
+(``free_side``), a search turn near a body is tracked by the cf-MPC (``spin_guard``), and a fresh
+plan on another route round a body replaces the current one only when clearly cheaper
+(``switch_cost``). The goal choice lives in :mod:`agents.baseline.goal`, the reference timing in
+:mod:`agents.baseline.reference`.
 
 Never raises inside :meth:`act`: a planner exception, an MPC ``FAILED`` status or a non-finite
 command give the safe fallback (the MPC's own shifted-previous-inputs fallback, else a stop).
@@ -45,13 +50,14 @@ from typing import Any
 
 import numpy as np
 
-from agents.base import Controller
+from agents.base import Controller, structured_info
 from agents.baseline.actions import ActionMapper
 from agents.baseline.config import BaselineConfig
+from agents.baseline.free_side import covered_ball_goal
 from agents.baseline.goal import GoalChooser, camera_of
-from agents.baseline.obstacles import ObstacleConverter, ObstacleMemory
-from agents.baseline.reference import robot_trajectory, timed_reference
-from agents.baseline.replan import MIN_FIRST_SEGMENT, kept_path, trim_start
+from agents.baseline.obstacles import ObstacleConverter, ObstacleMemory, with_predicted
+from agents.baseline.reference import robot_trajectory, timed_reference, turn_reference
+from agents.baseline.replan import MIN_FIRST_SEGMENT, held_path, kept_path, trim_start
 from planners.davg import DAVGPlanner
 from planners.mpc import LinearMPC, MPCSolution, NonlinearMPC
 
@@ -157,6 +163,7 @@ class DAVGMPCController(Controller):
         self._path_status = "ok"
         self._goals.reset()
         self._last_vx = 0.0  # m/s, forward speed commanded on the last tick
+        self._side_goal: np.ndarray | None = None  # the last free-side goal at a covered ball
         self._memory.reset()
 
     def reset(self, seed: int | None, info: dict[str, Any]) -> None:
@@ -165,7 +172,7 @@ class DAVGMPCController(Controller):
         the limits are unchanged, rebuilt otherwise. The baseline is deterministic: ``seed`` is
         unused."""
         cfg = self.config
-        robot = info.get("robot") if isinstance(info, dict) else None
+        robot = structured_info(info, "the DAVG + cf-MPC baseline").get("robot")
         self._mapper = ActionMapper(robot)
         r = self._mapper.robot
         self._obstacles = ObstacleConverter(
@@ -187,7 +194,8 @@ class DAVGMPCController(Controller):
 
     # ------------------------------------------------------------------------------ control
     def act(self, observation: np.ndarray, info: dict[str, Any]) -> np.ndarray:
-        """One control tick; never raises (see the module docstring)."""
+        """One control tick; never raises (see the module docstring; :meth:`reset` rejects info
+        that is not the env's structured ``info_mode="full"`` info)."""
         self.stats.ticks += 1
         try:
             if self.mpc is None:  # act without reset: set up from this info
@@ -218,16 +226,24 @@ class DAVGMPCController(Controller):
         bodies = self._memory(
             est["obstacles"], pose, now, est.get("obstacle_velocity"), est.get("obstacle_age")
         )
-        keep_out = self._obstacles(bodies, pose, self._memory.speeds)
+        mem = self._memory
+        planned_bodies, speeds = with_predicted(
+            bodies, mem.speeds, mem.velocities, cfg.predict_horizon
+        )
+        keep_out = self._obstacles(planned_bodies, pose, speeds)
         self.keep_out = keep_out
+        goal: np.ndarray | None
         if point is not None:
             goal = point
         else:
             goal, omega, searching = self._goals.choose(pose, info, bodies, keep_out, now)
             st.searching += searching
             if goal is None:  # turn on the spot to look
-                return self._spin(omega)
+                return self._guarded_spin(omega, pose, keep_out)
         at_ball = self._goals.is_ball
+        ball = goal
+        if at_ball and cfg.free_side:
+            goal = self._free_side(pose, goal, keep_out)
         t1 = time.perf_counter()
         waypoints = self._waypoints(pose, goal, keep_out, now)
         t2 = time.perf_counter()
@@ -243,6 +259,7 @@ class DAVGMPCController(Controller):
             self._last_vx,
             self._obstacles.speeds,
             at_ball,
+            None if ball is goal else ball,
         )
         t3 = time.perf_counter()
         sol = mpc.solve(pose, ref.x, ref.u, keep_out)
@@ -258,7 +275,7 @@ class DAVGMPCController(Controller):
         kick = (
             cfg.kick
             and at_ball
-            and float(np.hypot(*(goal - pose[:2]))) < self._mapper.robot.radius + 0.3
+            and float(np.hypot(*(ball - pose[:2]))) < self._mapper.robot.radius + 0.3
         )
         self._last_vx = float(u[0])
         action = self._mapper(float(u[0]), float(u[1]), float(u[2]), kick)
@@ -271,6 +288,42 @@ class DAVGMPCController(Controller):
         ts["total"] += t5 - t0
         st.timed_ticks += 1
         return action
+
+    def _free_side(self, pose: np.ndarray, ball: np.ndarray, keep_out: np.ndarray) -> np.ndarray:
+        """The ball, or when a keep-out circle covers it the nearest point of its free side
+        (:mod:`agents.baseline.free_side`): within ``robot radius + ball radius + free_side_gap``
+        of it and outside the planner's polygons."""
+        cfg = self.config
+        speeds = self._obstacles.speeds if cfg.free_side_wait else None
+        reach = self._mapper.robot.radius + cfg.free_side_gap
+        point = covered_ball_goal(
+            ball, pose, keep_out, self.planner.config, reach, self._side_goal, speeds
+        )
+        self._side_goal = point
+        return ball if point is None else point
+
+    def _guarded_spin(self, omega: float, pose: np.ndarray, keep_out: np.ndarray) -> np.ndarray:
+        """A search turn on the spot at ``omega`` [rad/s]; with a keep-out boundary within
+        ``spin_guard`` the turn is the cf-MPC's reference (stand here, heading ramping at
+        ``omega``), so the constraints step the robot away from a body walking into it rather
+        than it turning blind (on ``crowded_ball`` opponents ran into a turning robot)."""
+        guard = self.config.spin_guard
+        if guard <= 0 or not len(keep_out):
+            return self._spin(omega)
+        gap = np.hypot(keep_out[:, 0] - pose[0], keep_out[:, 1] - pose[1]) - keep_out[:, 2]
+        if gap.min() >= guard:
+            return self._spin(omega)
+        assert self.mpc is not None
+        mc = self.mpc.config
+        ref = turn_reference(pose, omega, mc.dt, mc.horizon)
+        sol = self.mpc.solve(pose, ref.x, ref.u, keep_out)
+        u = sol.u[0]
+        if not sol.ok or not np.all(np.isfinite(u)):
+            self.stats.mpc_failures += 1
+            return self._spin(omega)
+        self.solution = sol
+        self._last_vx = float(u[0])
+        return self._mapper(float(u[0]), float(u[1]), float(u[2]))
 
     def _spin(self, omega: float) -> np.ndarray:
         self.solution = None  # no horizon this tick: do not draw the last one
@@ -289,13 +342,29 @@ class DAVGMPCController(Controller):
                 return kept
         path = self.planner.plan(pose, goal, keep_out)
         waypoints = trim_start(path.waypoints, MIN_FIRST_SEGMENT)
+        status = path.status
         st = self.stats
         st.replans += 1
-        st.planner_status[path.status] = st.planner_status.get(path.status, 0) + 1
+        st.planner_status[status] = st.planner_status.get(status, 0) + 1
+        if self.path is not None and cfg.switch_cost > 0 and status != "unreachable":
+            held = held_path(
+                self.path,
+                self._path_status,
+                waypoints,
+                pose,
+                goal,
+                keep_out,
+                self.planner.config.turn_weight,
+                cfg.switch_cost,
+                cfg.deviation_tolerance,
+                cfg.margin,
+            )
+            if held is not None:  # keep the route: the fresh one is not better enough
+                waypoints, status = held, self._path_status
         self.old_path, self.path = self.path, waypoints
         self._path_goal = goal.copy()
         self._path_time = now
-        self._path_status = path.status
+        self._path_status = status
         return waypoints
 
     def _still_valid(

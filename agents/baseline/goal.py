@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from agents.baseline.active_search import ActiveSearch, LostBall, SearchParams
+from agents.baseline.ball_track import BallTrack
 from agents.baseline.config import BaselineConfig
 from agents.baseline.search import SearchPattern
 from agents.baseline.seen_map import SeenMap
@@ -49,6 +50,7 @@ class GoalChooser:
         self.pattern = SearchPattern(config.search_points, config.search_omega)
         self._key: tuple[Any, ...] | None = None
         self.is_ball = False  # the last goal was the ball estimate (not a search view)
+        self.track = BallTrack(config.ball_window, config.ball_min_speed)
 
     def setup(self, robot: Any, walk_speed: float, walk_turn_rate: float, omega_max: float) -> None:
         """The active search and lost-ball check for the env's camera and the robot's limits:
@@ -58,8 +60,10 @@ class GoalChooser:
         cfg = self.config
         fov, max_range = camera_of(robot, cfg.camera_fov)
         fov = max(1e-3, fov - 2.0 * cfg.search_edge)
-        view_range = max(0.1, max_range - cfg.search_range_margin)
         pitch = FieldConfig()
+        # An unlimited camera (ground-truth perception) sees the whole pitch from anywhere.
+        diagonal = float(np.hypot(pitch.length, pitch.width))
+        view_range = min(diagonal, max(0.1, max_range - cfg.search_range_margin))
         seen = SeenMap(
             pitch.length, pitch.width, cfg.search_cell, fov, view_range, cfg.search_looks
         )
@@ -73,17 +77,22 @@ class GoalChooser:
             hysteresis=cfg.search_hysteresis,
             period=cfg.search_period,
             occlusion=cfg.search_occlusion,
+            walk_gain=cfg.search_walk,
         )
         key = (fov, view_range, params)
         if self._key != key:  # the candidate views cost ~10 ms to build
             self.active = ActiveSearch(seen, params)
             self._key = key
         self.lost = LostBall(fov, view_range, cfg.search_looks)
+        self.lost_guess = LostBall(fov, view_range, cfg.search_looks)
 
     def reset(self) -> None:
         self.pattern.reset()
         self.active.reset()
         self.lost.reset()
+        self.lost_guess.reset()
+        self.track.reset()
+        self._guess_refuted = False  # the rolled-on ball was looked for and not there
         self._searching = False  # active: a search is under way (its map is current)
         self.is_ball = False
 
@@ -112,6 +121,12 @@ class GoalChooser:
             self.is_ball = True
             return np.asarray(target, dtype=float)[:2], 0.0, False
         visible = bool(est.get("ball_visible", target is not None))
+        if self.config.ball_predict:
+            guess = self._rolled_on(target, visible, pose, bodies, now)
+            if guess is not None:
+                self._searching = False
+                self.is_ball = True
+                return guess, 0.0, False
         if target is not None and not self.lost.update(target, visible, pose, bodies):
             self._searching = False
             self.is_ball = True
@@ -121,3 +136,29 @@ class GoalChooser:
             self._searching = True
         goal, omega = self.active.step(pose, now, bodies, keep_out)
         return goal, omega, True
+
+    def _rolled_on(
+        self,
+        target: np.ndarray | None,
+        visible: bool,
+        pose: np.ndarray,
+        bodies: np.ndarray,
+        now: float,
+    ) -> np.ndarray | None:
+        """The place a ball seen rolling has rolled to since it left the view
+        (:class:`~agents.baseline.ball_track.BallTrack`), until that place has been looked at
+        (then None: the estimate and the search decide, as without the prediction)."""
+        self.track.update(target, visible, now)
+        if visible:
+            self._guess_refuted = False
+            self.lost_guess.reset()
+            return None
+        if self._guess_refuted:
+            return None
+        guess = self.track.predict(now)
+        if guess is None:
+            return None
+        if self.lost_guess.update(guess, False, pose, bodies):
+            self._guess_refuted = True
+            return None
+        return guess

@@ -142,6 +142,9 @@ class ObstacleMemory:
         self._velocity = np.zeros((0, 2))  # velocity last seen [m/s] (0 when unknown)
         #: (k + m,) speeds [m/s] of the last call's bodies, in the same order.
         self.speeds = np.zeros(0)
+        #: (k + m, 2) velocities [m/s] of the last call's bodies: 0 unless seen faster than
+        #: ``predict_speed`` (a standing body's perceived velocity is noise).
+        self.velocities = np.zeros((0, 2))
 
     def __call__(
         self,
@@ -174,7 +177,7 @@ class ObstacleMemory:
             # which integrated over seconds would walk it off its place.
             vel_new = np.where((speed > self.predict_speed)[:, None], np.nan_to_num(v), 0.0)
         if self.horizon == 0:
-            self.speeds = speed_new
+            self.speeds, self.velocities = speed_new, vel_new
             return det
         expiry_new = np.full(det.shape[0], self.horizon)
         if moving is not None:
@@ -206,7 +209,7 @@ class ObstacleMemory:
         self._seen = np.concatenate((seen_new, seen))
         self._expiry = np.concatenate((expiry_new, expiry))
         self._speed = self.speeds = np.concatenate((speed_new, mem_speed))
-        self._velocity = np.vstack((vel_new, mem_vel))
+        self._velocity = self.velocities = np.vstack((vel_new, mem_vel))
         if not mem.shape[0]:
             return det
         grown = mem.copy()
@@ -234,3 +237,20 @@ class ObstacleMemory:
         seen_new[rows] = self._seen[j]
         out[rows, :2] += vel[rows] * (now - seen_new[rows])[:, None]
         return out, seen_new
+
+
+def with_predicted(
+    bodies: np.ndarray, speeds: np.ndarray, velocities: np.ndarray, horizon: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """``bodies`` (k, 3) and their ``speeds`` (k,), plus each body with a nonzero velocity
+    (``velocities`` (k, 2) [m/s], e.g. :attr:`ObstacleMemory.velocities`) where it will be after
+    ``horizon`` [s] at that velocity (constant velocity; ``BaselineConfig.predict_horizon``), so
+    DAVG and the cf-MPC keep out of where a walking body is going, not only of where it is."""
+    if horizon <= 0 or len(velocities) != len(bodies) or not len(bodies):
+        return bodies, speeds
+    moving = np.flatnonzero(np.hypot(velocities[:, 0], velocities[:, 1]) > 0.0)
+    if not len(moving):
+        return bodies, speeds
+    ahead = bodies[moving].copy()
+    ahead[:, :2] += horizon * velocities[moving]
+    return np.vstack((bodies, ahead)), np.concatenate((speeds, speeds[moving]))

@@ -54,16 +54,26 @@ def near_caps(
 
 
 def contest_zone(
-    waypoints: np.ndarray, caps: np.ndarray | None, keep_out: np.ndarray, config: BaselineConfig
+    waypoints: np.ndarray,
+    caps: np.ndarray | None,
+    keep_out: np.ndarray,
+    config: BaselineConfig,
+    ball: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
     """The path, its vertex caps and segment caps with the last ``contest_distance`` before the
-    goal (the ball) capped at ``contest_speed`` when a keep-out circle comes within
-    ``contest_distance`` of the goal; a vertex is inserted where that stretch starts."""
+    ball capped at ``contest_speed`` when a keep-out circle comes within ``contest_distance`` of
+    it; a vertex is inserted where that stretch starts. ``ball``: where the ball is when the
+    goal is a point short of it (its free side): the stretch is shorter by the goal's distance
+    from the ball (None: the goal is the ball)."""
     reach = config.contest_distance
     if reach <= 0 or not len(keep_out) or len(waypoints) < 2:
         return waypoints, caps, None
-    goal = waypoints[-1]
+    goal = waypoints[-1] if ball is None else ball
     gap = np.hypot(keep_out[:, 0] - goal[0], keep_out[:, 1] - goal[1]) - keep_out[:, 2]
+    if ball is not None:
+        reach -= float(np.hypot(*(waypoints[-1] - ball)))
+        if reach <= 0:
+            return waypoints, caps, None
     if gap.min() >= reach:
         return waypoints, caps, None
     d = np.diff(waypoints, axis=0)
@@ -94,18 +104,19 @@ def timed_reference(
     start_speed: float,
     speeds: np.ndarray | None = None,
     at_ball: bool = False,
+    ball: np.ndarray | None = None,
 ) -> Reference:
     """The reference over the MPC horizon (``dt`` [s], ``horizon`` steps); with the speed
     profile it starts at ``start_speed`` (the last commanded forward speed [m/s]), is capped
     near bodies (:func:`near_caps`, ``speeds`` of the keep-out circles' bodies [m/s]) and, when
     the goal is the ball (``at_ball``), on the approach to a contested ball
-    (:func:`contest_zone`)."""
+    (:func:`contest_zone`; ``ball``: the ball when the goal is short of it)."""
     if not trajectory.speed_profile:
         return sample_path(waypoints, float(pose[2]), dt, horizon, trajectory)
     caps = near_caps(waypoints, keep_out, config, trajectory.max_speed, speeds)
     seg_caps = None
     if at_ball:
-        waypoints, caps, seg_caps = contest_zone(waypoints, caps, keep_out, config)
+        waypoints, caps, seg_caps = contest_zone(waypoints, caps, keep_out, config, ball)
     return sample_path(
         waypoints,
         float(pose[2]),
@@ -116,3 +127,15 @@ def timed_reference(
         speed_limits=caps,
         segment_limits=seg_caps,
     )
+
+
+def turn_reference(pose: np.ndarray, omega: float, dt: float, horizon: int) -> Reference:
+    """A turn on the spot as a reference: standing at ``pose``, the heading ramping at ``omega``
+    [rad/s] (unwrapped), sampled every ``dt`` [s] over ``horizon`` steps."""
+    t = dt * np.arange(horizon + 1)
+    x = np.empty((horizon + 1, 3))
+    x[:, 0], x[:, 1] = pose[0], pose[1]
+    x[:, 2] = pose[2] + omega * t
+    u = np.zeros((horizon, 3))
+    u[:, 2] = omega
+    return Reference(t, x, u)

@@ -1,9 +1,11 @@
-"""Path-validity checks for the ``on_invalidation`` replanning policy (vectorised, no planner)
-and the trimming of a fresh plan's first vertex."""
+"""Path-validity checks for the ``on_invalidation`` replanning policy (vectorised, no planner),
+the trimming of a fresh plan's first vertex, and the hysteresis between routes."""
 
 from __future__ import annotations
 
 import numpy as np
+
+from planners.davg.planner import path_measures
 
 
 def project_on_polyline(point: np.ndarray, waypoints: np.ndarray) -> tuple[float, int]:
@@ -73,3 +75,63 @@ def kept_path(
     if not segments_clear(checked, keep_out):
         return None
     return rest
+
+
+def held_path(
+    previous: np.ndarray,
+    previous_status: str,
+    fresh: np.ndarray,
+    pose: np.ndarray,
+    goal: np.ndarray,
+    keep_out: np.ndarray,
+    turn_weight: float,
+    switch_cost: float,
+    deviation_tolerance: float,
+    slack: float = 0.0,
+    same_route: float = 0.3,
+) -> np.ndarray | None:
+    """Hysteresis between routes (homotopy classes): the ``previous`` path re-anchored at the
+    robot and ending at ``goal``, when the ``fresh`` plan takes another route (one of its
+    vertices lies more than ``same_route`` [m] off the previous path), the previous one is still
+    clear of ``keep_out`` shrunk by ``slack`` [m] (its corners, where the last estimate put the
+    bodies, are first pushed out of the newest circles) and the robot within
+    ``deviation_tolerance`` [m] of it, and it costs
+    (length + ``turn_weight`` x turning, from ``pose``) at most ``switch_cost`` [m] more than
+    the fresh one; else None (take the fresh plan). Without it a body on the straight line
+    flips the optimum from side to side with every noisy estimate."""
+    if switch_cost <= 0 or previous_status in ("unreachable", "trivial") or len(previous) < 2:
+        return None
+    if max(project_on_polyline(p, previous)[0] for p in fresh[1:]) <= same_route:
+        return None
+    rest = kept_path(previous, previous_status, pose, keep_out[:0], deviation_tolerance)
+    if rest is None:
+        return None
+    rest = rest.copy()
+    rest[-1] = goal[:2]
+    _push_out(rest[1:-1], keep_out)
+    shrunk = keep_out.copy()
+    shrunk[:, 2] -= slack
+    checked = rest[:-1] if previous_status.endswith("goal_inside") else rest
+    if not segments_clear(checked, shrunk):
+        return None
+    held = path_cost(rest, float(pose[2]), turn_weight)
+    if held > path_cost(fresh, float(pose[2]), turn_weight) + switch_cost:
+        return None
+    return rest
+
+
+def _push_out(vertices: np.ndarray, circles: np.ndarray) -> None:
+    """Move each of ``vertices`` (in place) radially out of the circles it lies in: the held
+    route's corners follow the bodies' newest estimates."""
+    for _ in range(2):  # a vertex pushed out of one circle may land in an overlapping one
+        for c in circles:
+            rel = vertices - c[:2]
+            d = np.hypot(rel[:, 0], rel[:, 1])
+            inside = (d < c[2]) & (d > 0)
+            vertices[inside] = c[:2] + rel[inside] * (c[2] / d[inside])[:, None]
+
+
+def path_cost(waypoints: np.ndarray, heading: float, turn_weight: float) -> float:
+    """DAVG's cost of a path from ``heading``: length + ``turn_weight`` x turning [m]."""
+    length, turning = path_measures(waypoints, heading, None)
+    return length + turn_weight * turning

@@ -66,6 +66,7 @@ def run_gap(
         scenario=scenario_from_dict(gap_scene(width, radius)),
         perception=perception,
         disable_env_checker=True,
+        info_mode="full",  # the controllers' structured info
     )
     n = passed = collisions = successes = 0
     times = []

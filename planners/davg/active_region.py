@@ -161,7 +161,7 @@ def _active_numpy(
         corners = np.array([[s0, t0], [s0, t1], [s1, t0], [s1, t1]])
         level[:4] = (s0 - tol, t0 - tol, -s1 - tol, -t1 - tol)
         np.add((corners @ along).min(axis=0), base, out=level[4:])
-        return ~(extent < level).any(axis=1)
+        return np.logical_not((extent < level).any(axis=1))
 
     box = (0.0, length, 0.0, 0.0)
     active = touch(*box)

@@ -104,7 +104,7 @@ class DAVGPlanner:
         self,
         start: tuple[float, float, float] | np.ndarray,
         goal: tuple[float, float] | tuple[float, float, float] | np.ndarray,
-        obstacles: np.ndarray | list = (),
+        obstacles: np.ndarray | list | tuple = (),
     ) -> Path:
         """Plan from pose ``start = (x, y, θ)`` to ``goal = (x, y)`` or ``(x, y, θ)``.
 
@@ -128,7 +128,7 @@ class DAVGPlanner:
         if dist <= cfg.tolerance:
             # The S→G direction is round-off here, so only the turn to the goal heading counts.
             waypoints = np.array([[sx, sy], [gx, gy]])
-            turn = 0.0 if goal_heading is None else abs(wrap_angle(goal_heading - theta))
+            turn = 0.0 if goal_heading is None else abs(float(wrap_angle(goal_heading - theta)))
             return Path(waypoints, dist + w * turn, dist, turn, "trivial", _no_obstacles())
         sxy, gxy = np.array([sx, sy]), np.array([gx, gy])
         if cfg.active_region and obs.shape[0]:

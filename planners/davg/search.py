@@ -51,6 +51,7 @@ def augmented_search(
     out-edges tested when a node is first expanded); states are keyed by the edge index, or by
     ``tail · N + head``, which sorts the same way, so both pop the same states in the same order.
     """
+    out: Callable[[int], OutEdges]
     if isinstance(graph, LazyVisibilityGraph):
         out = graph.out_edges
     else:
@@ -64,10 +65,11 @@ def augmented_search(
     # so plain floats per push beat whole-array numpy passes over every edge.
     node_goal: dict[int, tuple[float, float]] = {}  # node -> (|node G|, heading node -> G)
     has_goal_heading = goal_heading is not None
+    gh = 0.0 if goal_heading is None else goal_heading
 
     def heuristic(j: int, hd: float) -> float:
         if j == 1:
-            return w * abs(math.remainder(goal_heading - hd, _TWO_PI)) if has_goal_heading else 0.0
+            return w * abs(math.remainder(gh - hd, _TWO_PI)) if has_goal_heading else 0.0
         cached = node_goal.get(j)
         if cached is None:
             x, y = points[j]
@@ -76,7 +78,7 @@ def augmented_search(
             return cached[0]
         turn = abs(math.remainder(cached[1] - hd, _TWO_PI))
         if has_goal_heading:
-            turn = max(turn, abs(math.remainder(goal_heading - hd, _TWO_PI)))
+            turn = max(turn, abs(math.remainder(gh - hd, _TWO_PI)))
         return cached[0] + w * turn
 
     best: dict[int, float] = {}

@@ -14,7 +14,7 @@ import agents
 import soccer_env  # noqa: F401  (registers the envs)
 from agents.baseline import BaselineConfig, DAVGMPCController
 from agents.baseline.active_search import ActiveSearch, LostBall, SearchParams
-from agents.baseline.seen_map import SeenMap
+from agents.baseline.seen_map import SeenMap, wedge_mask
 from soccer_env.scenarios.families import draw_instance
 
 FOV = math.radians(90.0)
@@ -107,6 +107,24 @@ def test_a_ball_behind_is_looked_for_by_turning_first_then_by_walking():
         search.map.mark(np.array([0.0, 0.0, k * np.pi / 20]))
     goal, _ = search.step(np.array([0.0, 0.0, 0.0]), 10.0)
     assert goal is not None and np.hypot(*goal) > 1.0
+
+
+def test_walk_gain_adds_exactly_the_cells_swept_on_the_way_to_each_view():
+    search = ActiveSearch(SeenMap(14.0, 9.0, 0.5, FOV, 6.5), SearchParams(walk_gain=True))
+    pose = np.array([-5.0, 0.0, 0.0])
+    unseen = ~search.map.seen
+    gains = search._with_walk(pose, unseen)
+    final = (search._views > 0).sum(axis=1)
+    assert (gains >= final).all() and (gains > final).any()
+    # The literal union for one candidate: its wedge, and the walk's wedges at half and end.
+    c = int(np.argmax(gains - final))
+    x, y, _ = search.candidates[c]
+    way = np.arctan2(y - pose[1], x - pose[0])
+    union = wedge_mask(search.map.centres, search.candidates[c], FOV, 6.5)
+    for f in (0.5, 1.0):
+        at = (pose[0] + f * (x - pose[0]), pose[1] + f * (y - pose[1]), way)
+        union |= wedge_mask(search.map.centres, np.array(at), FOV, 6.5)
+    assert gains[c] == union.sum()
 
 
 def test_choice_keeps_its_goal_within_the_hysteresis_and_view_poses_avoid_keep_out():
@@ -212,7 +230,11 @@ def _hidden_ball_instances(n: int) -> list[int]:
 def _first_sight(ctrl, index: int, actions: list | None = None) -> float:
     sc = draw_instance("open_field", "train", index).scenario
     env = gym.make(
-        "soccer_env/GoToBall-v0", scenario=sc, perception="default", disable_env_checker=True
+        "soccer_env/GoToBall-v0",
+        scenario=sc,
+        perception="default",
+        disable_env_checker=True,
+        info_mode="full",
     )
     obs, info = env.reset(seed=index)
     ctrl.reset(index, info)

@@ -22,6 +22,7 @@ def _time_to_ball(ctrl, index: int, perception: str) -> tuple[float, int]:
         scenario=make_instance("open_field", "train", index),
         perception=perception,
         disable_env_checker=True,
+        info_mode="full",
     )
     obs, info = env.reset(seed=index)
     ctrl.reset(index, info)

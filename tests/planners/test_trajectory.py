@@ -214,7 +214,7 @@ def _vertex_speeds_oracle(pts, start_heading, cfg, start_speed, caps):
 
 
 def test_vertex_speeds_equal_the_numpy_oracle_on_random_paths() -> None:
-    from planners.trajectory import vertex_speeds
+    from planners.speed_profile import vertex_speeds
 
     rng = np.random.default_rng(5)
     for trial in range(300):
