@@ -2,7 +2,10 @@
 
 Built-in names: ``davg_lmpc``, ``davg_nmpc`` (the paper's baseline with the linear / nonlinear
 cf-MPC), ``straight_chaser``, ``potential_field``, ``random``; and ``sb3:PATH`` for a saved
-Stable-Baselines3 model, resolved lazily through ``agents.rl.policy.load_sb3_controller``.
+Stable-Baselines3 model, resolved lazily through ``agents.rl.policy.load_sb3_controller``;
+``shield:NAME`` wraps controller ``NAME`` in :class:`agents.shield.SafetyShield` (keyword
+``shield``: its config or a dict of fields, or ``shield_<field>=value``; the other keywords go to
+``NAME``).
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ from typing import Any
 from agents.base import Controller
 
 SB3_PREFIX = "sb3:"
+SHIELD_PREFIX = "shield:"  # shield:<name>: <name> wrapped in agents.shield.SafetyShield
 
 
 class ModelNotFoundError(FileNotFoundError, ValueError):
@@ -31,8 +35,10 @@ def register(name: str, factory: Factory, *, overwrite: bool = False) -> None:
     :raises ValueError: on an empty name, a name starting with ``sb3:``, a non-callable factory,
         or an existing name without ``overwrite=True``.
     """
-    if not isinstance(name, str) or not name or name.startswith(SB3_PREFIX):
-        raise ValueError(f"name must be a non-empty string not starting with 'sb3:', got {name!r}")
+    if not isinstance(name, str) or not name or name.startswith((SB3_PREFIX, SHIELD_PREFIX)):
+        raise ValueError(
+            f"name must be a non-empty string not starting with 'sb3:' or 'shield:', got {name!r}"
+        )
     if not callable(factory):
         raise ValueError(f"factory for {name!r} must be callable, got {factory!r}")
     if name in _REGISTRY and not overwrite:
@@ -42,7 +48,7 @@ def register(name: str, factory: Factory, *, overwrite: bool = False) -> None:
 
 def available() -> list[str]:
     """Registered names (sorted), plus the ``sb3:PATH`` pattern."""
-    return [*sorted(_REGISTRY), f"{SB3_PREFIX}PATH"]
+    return [*sorted(_REGISTRY), f"{SB3_PREFIX}PATH", f"{SHIELD_PREFIX}NAME"]
 
 
 def make(name: str, **kwargs: Any) -> Controller:
@@ -51,7 +57,9 @@ def make(name: str, **kwargs: Any) -> Controller:
     :raises ValueError: for an unknown name (listing the valid ones), or a factory that does not
         return a :class:`Controller`.
     """
-    if isinstance(name, str) and name.startswith(SB3_PREFIX):
+    if isinstance(name, str) and name.startswith(SHIELD_PREFIX):
+        ctrl = _make_shield(name[len(SHIELD_PREFIX) :], **kwargs)
+    elif isinstance(name, str) and name.startswith(SB3_PREFIX):
         ctrl = _make_sb3(name[len(SB3_PREFIX) :], **kwargs)
     else:
         if name not in _REGISTRY:
@@ -65,6 +73,19 @@ def make(name: str, **kwargs: Any) -> Controller:
         )
     ctrl.name = name
     return ctrl
+
+
+def _make_shield(inner: str, shield: Any = None, **kwargs: Any) -> Controller:
+    # ``shield``: a ShieldConfig or a dict of its fields, or its fields as ``shield_<field>``
+    # keywords (hashable, for the evaluation's --controller-kwargs); the rest go to ``inner``.
+    if not inner:
+        raise ValueError("shield: needs a controller name, e.g. 'shield:straight_chaser'")
+    from agents.shield import SafetyShield
+
+    fields = {k[len("shield_") :]: kwargs.pop(k) for k in list(kwargs) if k.startswith("shield_")}
+    if fields and shield is not None:
+        raise ValueError("pass the shield's options either as shield= or as shield_<field>=")
+    return SafetyShield(make(inner, **kwargs), fields or shield)
 
 
 def _make_sb3(path: str, **kwargs: Any) -> Controller:

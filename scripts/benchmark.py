@@ -1,6 +1,6 @@
 """Benchmarks, each side by side with its named peer in the same run; results printed as ratios.
 
-Usage: ``python -m scripts.benchmark {env,davg,mpc,controller,all} [options]``. Each subcommand
+Usage: ``python -m scripts.benchmark {env,davg,mpc,nmpc,controller,all} [options]``. Each subcommand
 lives in ``scripts/bench/<name>.py`` and exposes ``add_arguments(parser)`` and ``run(args)``.
 """
 
@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 import importlib
 
-SUITES = ("env", "davg", "mpc", "controller")
+SUITES = ("env", "davg", "mpc", "nmpc", "controller")
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -92,6 +92,26 @@ def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
     return "\n".join([head, sep, *body])
 
 
+SHIELD_COLUMNS = (
+    ("intervention rate", "shield_intervention_rate"),
+    ("mean change", "shield_command_change_mean"),
+    ("max change", "shield_command_change_max"),
+    ("QP failures/ep", "shield_qp_failures"),
+)
+
+
+def shield_table(rows: Sequence[dict[str, Any]]) -> str:
+    """Markdown table of the shield metrics of the rows that have them ("" if none): share of
+    ticks changed, mean and max change of the normalised (vx, vy, omega) action, QP failures."""
+    rows = [r for r in rows if "shield_intervention_rate" in r]
+    if not rows:
+        return ""
+    head = ["controller", "scenario", *(c for c, _ in SHIELD_COLUMNS)]
+    body = [[r["controller"], r["scenario"], *(fmt(r[k]) for _, k in SHIELD_COLUMNS)] for r in rows]
+    lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
+    return "\n".join(lines + ["| " + " | ".join(b) + " |" for b in body])
+
+
 SUITE_TITLES = {
     "library": "Library scenes",
     "generalisation": "Generalisation families",
@@ -223,6 +243,9 @@ def write_markdown(
         if suite == "generalisation":
             title += f" (split `{getattr(result.settings, 'split', 'validation')}`)"
         lines += [f"## {title}", "", markdown_table(rows), ""]
+        shield = shield_table(rows)
+        if shield:
+            lines += ["### Safety shield (agents.shield)", "", shield, ""]
         lines += ["### Aggregates over tasks (IQM, probability of improvement)", ""]
         if isinstance(aggs, str):
             lines += [f"Not computed: {aggs}", ""]

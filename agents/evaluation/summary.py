@@ -41,6 +41,9 @@ KM_METRICS = {
 }
 ALL = "ALL"
 DEFAULT_SUITE = "library"
+#: Per-episode metrics of a shielded controller (record key ``"shield"``, agents.shield), as
+#: summary keys ``shield_<name>``: mean and 95% CI over the cell's shielded episodes.
+SHIELD_METRICS = ("intervention_rate", "command_change_mean", "command_change_max", "qp_failures")
 
 
 def suite_of(record: dict[str, Any]) -> str:
@@ -95,6 +98,9 @@ def summarize_cell(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
             row[k] = km_median_ci(v[times], v[events])
         else:
             row[k] = mean_ci(v[k])
+    shielded = [r["shield"] for r in records if r.get("status") == "ok" and r.get("shield")]
+    for k in SHIELD_METRICS if shielded else ():
+        row[f"shield_{k}"] = mean_ci(np.array([float(s[k]) for s in shielded]))
     return row
 
 

@@ -6,7 +6,9 @@ world states and infos are kept. Each configuration then replays those ticks in 
 starts and the replanning policy behave as in the loop) for several interleaved rounds; the median
 round is reported per stage. Perception is timed separately: the ``default`` noisy model perceiving
 the same world states. The paper runs its loop at ~400 Hz (LMPC) and 80-100 Hz (NMPC); the issue's
-target is >= 1 kHz for the LMPC tick with 8 obstacles.
+target is >= 1 kHz for the LMPC tick with 8 obstacles. The shield rows (issue 14) time
+``agents.shield.SafetyShield`` alone on the same ticks, fed recorded proposals, beside the LMPC
+tick of the same run (target: <= 0.5 ms per tick on an idle host).
 """
 
 from __future__ import annotations
@@ -64,6 +66,7 @@ def record(ticks: int, seed: int) -> tuple[list[Any], list[dict[str, Any]]]:
         scenario=scenario_from_dict(scene()),
         perception="none",
         disable_env_checker=True,
+        info_mode="full",  # the controller's structured info
     )
     ctrl = agents.make("davg_lmpc")
     obs, info = env.reset(seed=seed)
@@ -104,6 +107,54 @@ def replay(ctrl: Any, infos: list[dict[str, Any]]) -> dict[str, float]:
     out["act"] = 1e3 * wall
     out["replan_rate"] = ctrl.stats.replans / max(1, ctrl.stats.timed_ticks)
     out["n_obstacles"] = float(np.mean([len(i["estimate"]["obstacles"]) for i in infos]))
+    return out
+
+
+def shield_rows(infos: list[dict[str, Any]], rounds: int) -> dict[str, dict[str, float]]:
+    """Per-tick cost of :class:`agents.shield.SafetyShield` on the recorded ticks, for two
+    proposal streams: the baseline's own (safe: the fast check passes) and the straight
+    chaser's (walks at the people: the QP runs on many ticks)."""
+    import agents
+    from agents.base import Controller
+    from agents.shield import SafetyShield
+
+    class Replayed(Controller):
+        """Returns recorded proposals in order (its own cost ~0): the shield's act time is
+        the shield's cost alone."""
+
+        def __init__(self, actions: list[np.ndarray]) -> None:
+            self.actions, self.i = actions, 0
+
+        def reset(self, seed: Any, info: Any) -> None:
+            self.i = 0
+
+        def act(self, observation: Any, info: Any) -> np.ndarray:
+            self.i += 1
+            return self.actions[self.i - 1]
+
+    obs = np.zeros(51, np.float32)
+    streams = {}
+    for name in ("davg_lmpc", "straight_chaser"):
+        ctrl = agents.make(name)
+        ctrl.reset(0, infos[0])
+        streams[name] = [np.asarray(ctrl.act(obs, i), np.float32) for i in infos]
+    out = {}
+    for name, actions in streams.items():
+        shield = SafetyShield(Replayed(actions))
+        times = []
+        for _ in range(rounds + 1):  # the first round warms up
+            shield.reset(0, infos[0])
+            t0 = time.perf_counter()
+            for info in infos:
+                shield.act(obs, info)
+            times.append((time.perf_counter() - t0) / len(infos))
+        m = shield.shield_metrics()
+        out[f"shield({name} proposals)"] = {
+            "act": 1e3 * statistics.median(times[1:]),
+            "qp_rate": m["qp_solves"] / max(1, m["ticks"]),
+            "intervention_rate": m["intervention_rate"],
+            "qp_failures": float(m["qp_failures"]),
+        }
     return out
 
 
@@ -149,5 +200,14 @@ def run(args: argparse.Namespace) -> dict[str, dict[str, float]]:
             f"{name:34s} {med['obstacles']:6.3f} {med['davg']:6.3f} {med['trajectory']:6.3f} "
             f"{med['mpc']:6.3f} {med['act']:6.3f} {tick:6.3f}  {hz:6.0f}Hz  "
             f"{med['replan_rate']:.2f}{flag}"
+        )
+    lmpc = results.get("lmpc n_sides=10 every_tick", {}).get("act", float("nan"))
+    head = f"{'act':>6s} {'/lmpc':>6s} {'QP rate':>8s} {'changed':>8s}"
+    print(f"\n{'shield (agents.shield)':34s} {head}")
+    for name, r in shield_rows(infos, args.rounds).items():
+        results[name] = r
+        print(
+            f"{name:34s} {r['act']:6.3f} {r['act'] / lmpc:6.2f} {r['qp_rate']:8.2f} "
+            f"{r['intervention_rate']:8.2f}  (QP failures {r['qp_failures']:.0f})"
         )
     return results

@@ -19,7 +19,11 @@ BUILTIN = ["davg_lmpc", "davg_nmpc", "potential_field", "random", "straight_chas
 def short_env(name: str = "paper_fig10", limit: float = 1.5):
     sc = dataclasses.replace(get_scenario(name), time_limit=limit)
     return gymnasium.make(
-        "soccer_env/GoToBall-v0", scenario=sc, perception="default", disable_env_checker=True
+        "soccer_env/GoToBall-v0",
+        scenario=sc,
+        perception="default",
+        disable_env_checker=True,
+        info_mode="full",
     )
 
 
