@@ -4,6 +4,11 @@ A controller sees what a robot sees: the env's observation vector and its ``info
 ``info[agent]`` of the parallel env, or the Gymnasium env's ``info``), whose ``"estimate"`` part is
 the robot's noisy percept. Ground truth (``info["truth"]``) is for metrics and privileged learning;
 fair controllers do not read it.
+
+That structured info is the env's ``info_mode="full"`` (the default ``"vector"`` info is flat
+fixed-shape numbers for vector envs and replay buffers): build the env with
+``info_mode="full"``, as :mod:`agents.evaluation` does. Controllers that read it check it with
+:func:`structured_info`.
 """
 
 from __future__ import annotations
@@ -12,6 +17,19 @@ from abc import ABC, abstractmethod
 from typing import Any
 
 import numpy as np
+
+
+def structured_info(info: Any, who: str) -> dict[str, Any]:
+    """``info`` if it is the env's structured (``info_mode="full"``) info, else ``ValueError``
+    naming ``who`` and how to build the env."""
+    if not isinstance(info, dict) or "estimate" not in info:
+        got = sorted(info)[:4] if isinstance(info, dict) else type(info).__name__
+        raise ValueError(
+            f"{who} reads the structured info (info['estimate'], info['robot'], ...): build the "
+            "env with info_mode='full', e.g. gymnasium.make('soccer_env/GoToBall-v0', "
+            f"info_mode='full') or soccer_env.parallel_env(info_mode='full'); got info {got}"
+        )
+    return info
 
 
 class Controller(ABC):

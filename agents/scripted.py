@@ -1,9 +1,10 @@
 """Scripted reference controllers: the straight chaser, a potential field and random actions.
 
 All read only the robot's estimate (``info["estimate"]``, ``info["target"]``) and its limits
-(``info["robot"]``). While the ball has never been seen (``info["target"] is None``) they head for
-the same search points as the baseline (:mod:`agents.baseline.search`), so every controller
-searches the same way.
+(``info["robot"]``) from the env's structured ``info_mode="full"`` info
+(:func:`agents.base.structured_info`). While the ball has never been seen
+(``info["target"] is None``) they head for the same search points as the baseline
+(:mod:`agents.baseline.search`), so every controller searches the same way.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.base import Controller
+from agents.base import Controller, structured_info
 from agents.baseline.actions import ActionMapper
 from agents.baseline.search import SearchPattern
 from planners.geometry import wrap_angle
@@ -45,15 +46,18 @@ class StraightChaser(Controller):
         self._search = SearchPattern()
 
     def reset(self, seed: int | None, info: dict[str, Any]) -> None:
-        self._map = ActionMapper(info.get("robot"))
+        self._map = ActionMapper(structured_info(info, type(self).__name__).get("robot"))
         self._search.reset()
 
     def act(self, observation: np.ndarray, info: dict[str, Any]) -> np.ndarray:
-        pose = info["estimate"]["pose"]
+        pose = structured_info(info, "StraightChaser")["estimate"]["pose"]
         goal = _goal(info, self._search)
         if goal is None:
             return self._map(0.0, 0.0, self._search.omega)
-        bearing = wrap_angle(math.atan2(goal[1] - pose[1], goal[0] - pose[0]) - float(pose[2]))
+        # (wrap_angle of a float is a float: float() only tells the type checker)
+        bearing = float(
+            wrap_angle(math.atan2(goal[1] - pose[1], goal[0] - pose[0]) - float(pose[2]))
+        )
         r = self._map.robot
         speed = self.speed_fraction * r.vx_max * max(0.0, math.cos(bearing)) ** 2
         return self._map(speed, 0.0, self.heading_gain * bearing)
@@ -93,11 +97,11 @@ class PotentialField(Controller):
         self._search = SearchPattern()
 
     def reset(self, seed: int | None, info: dict[str, Any]) -> None:
-        self._map = ActionMapper(info.get("robot"))
+        self._map = ActionMapper(structured_info(info, type(self).__name__).get("robot"))
         self._search.reset()
 
     def act(self, observation: np.ndarray, info: dict[str, Any]) -> np.ndarray:
-        est = info["estimate"]
+        est = structured_info(info, "PotentialField")["estimate"]
         pose = np.asarray(est["pose"], dtype=float)
         r = self._map.robot
         goal = _goal(info, self._search)
@@ -120,7 +124,7 @@ class PotentialField(Controller):
         c, s = math.cos(pose[2]), math.sin(pose[2])
         vx, vy = c * v[0] + s * v[1], -s * v[0] + c * v[1]
         bearing = math.atan2(v[1], v[0]) - float(pose[2]) if speed > 1e-9 else 0.0
-        return self._map(vx, vy, self.heading_gain * wrap_angle(bearing))
+        return self._map(vx, vy, self.heading_gain * float(wrap_angle(bearing)))
 
 
 class RandomController(Controller):

@@ -4,6 +4,11 @@
 importing the package registers the single-agent Gymnasium ids ``soccer_env/GoToBall-v0`` and
 ``soccer_env/Match-v0``, and ``soccer_env/GoToBallFamilies-v0`` (go-to-ball on a new instance of
 the generalisation benchmark's families every episode: :mod:`soccer_env.family_env`).
+
+Every env takes ``info_mode``: ``"vector"`` (default; fixed-shape numbers that vector envs and
+replay buffers accept, :mod:`soccer_env.info_vector`) or ``"full"`` (the structured view a
+planner reads, :mod:`soccer_env.info`). ``examples/`` shows the env with Gymnasium's ``make_vec``,
+CleanRL, SuperSuit + SB3, TorchRL, Tianshou and RLlib.
 """
 
 from __future__ import annotations

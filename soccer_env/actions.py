@@ -88,7 +88,7 @@ def stacked_commands(
     through :func:`validate_actions`, which raises the per-agent ``ValueError``.
     """
     n = len(live)
-    values = None
+    values: list | None = None
     if type(actions) is dict and len(actions) == n and n:
         # The common case first: float32/float64 arrays of shape (4,), whose tolist() is what
         # stacking them as float64 would give, without the stacking.

@@ -34,8 +34,8 @@ def apply_robot_behaviours(
 ) -> None:
     """Write each scripted robot's command into ``cmd`` (in place)."""
     for i, beh in behaviours.items():
-        c = np.asarray(beh.act(i, state, percepts[i], dt), dtype=float).reshape(-1)
-        c = [v if math.isfinite(v) else 0.0 for v in c[:4].tolist()]
+        raw = np.asarray(beh.act(i, state, percepts[i], dt), dtype=float).reshape(-1)
+        c = [v if math.isfinite(v) else 0.0 for v in raw[:4].tolist()]
         cmd[i][: len(c)] = c
 
 

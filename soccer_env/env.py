@@ -12,12 +12,23 @@ from soccer_env.actions import ACTION_DIM, stacked_commands
 from soccer_env.behaviours import make_human_behaviour, make_robot_behaviour
 from soccer_env.commands import agent_commands, apply_robot_behaviours, human_commands
 from soccer_env.config import EnvConfig, make_config
+from soccer_env.datasheet import DATASHEET
+from soccer_env.env_args import (
+    check_info_mode,
+    check_max_cycles,
+    check_max_obstacles,
+    given_task_fields,
+    time_limit,
+    with_scenario_kind,
+)
 from soccer_env.info import agent_infos, other_bodies, perfect_percepts, robot_info
+from soccer_env.info_vector import GHOST_SLOTS, VectorInfo
 from soccer_env.metrics import EpisodeMetrics
 from soccer_env.observation import ObservationBuilder, clip_unit
 from soccer_env.perception import PerfectPerception, make_perception
 from soccer_env.render import Overlay
 from soccer_env.rewards import gotoball_step, match_step, zero_terms
+from soccer_env.safety_cost import set_costs
 from soccer_env.scenarios import Scenario, resolve_scenario, sample_start
 from soccer_env.scenarios.spec import check_scenario_fits, check_start_overlaps
 from soccer_env.state import Percept, WorldState
@@ -25,110 +36,11 @@ from soccer_env.world import World
 
 # Stream keys for the per-consumer generators: adding a consumer must not shift the others.
 _START, _PERCEPTION, _ROBOT, _HUMAN = 0, 1, 2, 3
+STATE_BOUND = 1e3  # |entry| of state() (m, m/s, rad)
 
 
 class SoccerParallelEnv(ParallelEnv):
-    """
-    ## Description
-
-    Humanoid soccer on a 14 m x 9 m RoboCup adult-size pitch simulated with pymunk. Robots are
-    discs (radius 0.3 m, 35 kg) driven by body-frame velocity commands with separate speed and
-    acceleration limits (the paper's model, section III-A), humans (referees, handlers) are moving
-    discs, the ball rolls with resistance. Which robots are agents (``"external"``) and which are
-    scripted is set by the scenario. Blue attacks +x, red attacks -x; agents are named
-    ``blue_0, blue_1, ..., red_0, ...``. Each control step the world is turned into ground truth
-    (``WorldState``), the perception model turns it into one ``Percept`` per robot, and
-    observations and ``info`` are built from percepts.
-
-    ## Action Space
-
-    ``Box(-1, 1, (4,), float32)`` per agent: ``a[0]`` forward speed (``a < 0`` scales to
-    ``|vx_min|`` = 0.6 m/s, ``a > 0`` to ``vx_max`` = 2.0 m/s), ``a[1] * vy_max`` (0.6 m/s)
-    sideways, ``a[2] * omega_max`` (2 rad/s) turning, kick when ``a[3] > 0`` (if the ball is
-    within 0.15 m in front, within 0.8 rad of the heading). Finite values outside [-1, 1] are
-    clipped; NaN/inf, a wrong shape, or an unknown/missing agent key raise ``ValueError``. Use
-    ``soccer_env.actions.action_to_command`` / ``command_to_action`` to convert.
-
-    ## Observation Space
-
-    ``Box(-1, 1, (15 + 6K,), float32)`` (K = 6 by default: 51 entries), built from the percept
-    (perceived, not true, data); every entry is clipped to [-1, 1]:
-
-    | index   | entry                                             | scale                   |
-    |---------|---------------------------------------------------|-------------------------|
-    | 0, 1    | own position estimate x, y                        | / 7 m, / 4.5 m          |
-    | 2, 3    | cos, sin of own heading estimate                  | 1                       |
-    | 4, 5, 6 | own velocity estimate vx, vy (body frame), omega  | / 2, / 0.6, / 2         |
-    | 7, 8    | ball (last known) relative position, body frame   | / 7 m (0 if never seen) |
-    | 9       | ball detected this step                           | 0 / 1                   |
-    | 10      | time since the ball was last seen                 | / 5 s, capped at 1      |
-    | 11+6k.. | k-th nearest perceived body: dx, dy (body frame)  | / 7 m                   |
-    |         | radius                                            | / 1 m                   |
-    |         | relative velocity dvx, dvy (body frame)           | / 2 m/s                 |
-    |         | mask (1 = slot holds a body, 0 = empty)           | 0 / 1                   |
-    | 11+6K   | target relative position dx, dy (body frame)      | / 7 m                   |
-    | 13+6K   | team (+1 blue, -1 red)                            | 1                       |
-    | 14+6K   | time remaining                                    | / time limit            |
-
-    The target is the last known ball for ``gotoball`` and the opponent goal centre for ``match``.
-
-    ``info[agent]`` holds the structured data a planner needs, clearly separated:
-    ``"estimate"`` (pose (3,), velocity (3,) world frame, ball (2,), ball_visible, ball_age,
-    obstacles (k, 3) rows (x, y, r), obstacle_velocity (k, 2), obstacle_age (k,) s since each
-    was last detected, 0 = seen now), ``"truth"`` (pose, velocity, ball, ball_velocity,
-    obstacles (k, 3) of all other active bodies), ``"robot"`` (radius, team, limits, camera: the
-    perception's full ``fov`` [rad] and ``max_range`` [m]), ``"target"`` (2,), ``"time"`` (s),
-    ``"rewards"`` (per-term), and at the agent's last step ``"episode_metrics"``: ``collisions``,
-    ``collisions_by_type``, ``time_to_ball`` (s until the true gap is within ``reach_distance``,
-    None if never), ``time_to_first_sight`` (s until the robot's own percept first shows the ball
-    visible, checked at reset and after every step; None if never; 0 with ground truth),
-    ``time_to_ball_lower_bound`` (s: the start gap minus ``reach_distance``, at least 0, over
-    ``vx_max``), ``success``, ``path_length``, ``min_clearance``, ``goals``, ``goals_conceded``
-    (see :mod:`soccer_env.info` and :mod:`soccer_env.metrics`). Perception option
-    ``ball_known=True`` (e.g. ``{"preset": "default", "ball_known": True}``) gives every robot
-    the ball every step, visible at its true position plus ``detection_noise``, as a shared team
-    ball model would: navigation without search.
-
-    ## Rewards
-
-    ``gotoball``: ``progress`` = ``progress_weight`` x reduction of the true robot-to-ball gap (m);
-    ``collision`` = -``collision_penalty`` per new collision; ``time`` = -``time_penalty`` per step;
-    ``success`` = +``success_bonus`` on reaching the ball. ``match``: ``goal`` = +-``goal_reward``
-    for a goal scored / conceded by the agent's team; ``ball_progress`` = ``ball_progress_weight`` x
-    the ball's progress toward the opponent goal (m); plus ``collision`` and ``time`` as above.
-    A restart (ball to the centre after a goal, or dropped back in) is no progress: on that step
-    only the ball's motion up to the restart counts. The reward is the sum; the terms are in
-    ``info[agent]["rewards"]``.
-
-    ## Starting State
-
-    Drawn from the scenario with the env's seed: fixed poses as given, spawn regions sampled
-    uniformly without overlaps. Default scenario: ``gotoball_default`` or ``match_default``.
-
-    ## Episode End
-
-    Termination: ``gotoball`` - the agent's robot edge is within ``reach_distance`` (0.15 m) of the
-    ball edge (that agent only); ``match`` - a goal (all agents, if ``end_on_goal``). Truncation:
-    the time limit (scenario's, else ``task.time_limit``, 30 s). A ball fully over a touch or goal
-    line outside the goal mouth (in ``gotoball`` also inside it) is dropped back in 0.3 m inside
-    the nearest point, or ends the episode (terminated, all agents) if ``task.ball_out="end"``.
-
-    ## Arguments
-
-    | argument     | default  | meaning                                                       |
-    |--------------|----------|---------------------------------------------------------------|
-    | render_mode  | None     | "human" (window) or "rgb_array" (uint8 H x W x 3, no window)  |
-    | config       | None     | an ``EnvConfig`` or dict; the keywords below override it       |
-    | task         | gotoball | "gotoball" / "match", or a ``TaskConfig`` / dict               |
-    | scenario     | None     | a scenario name, ``Scenario`` or dict (None: task default)    |
-    | perception   | None     | passed to ``make_perception`` (None: ground truth)            |
-    | field, robot, physics | defaults | ``FieldConfig`` etc. or dicts of overrides         |
-    | n_obs_bodies | 6        | K, bodies in the observation vector                           |
-
-    ## Version History
-
-    * v0: initial version.
-    """
+    __doc__ = DATASHEET
 
     metadata: ClassVar[dict[str, Any]] = {
         "name": "soccer_v0",
@@ -144,13 +56,19 @@ class SoccerParallelEnv(ParallelEnv):
                 f"got {render_mode!r}"
             )
         self.render_mode = render_mode
-        self.config: EnvConfig = make_config(kwargs.pop("config", None), **kwargs)
-        cfg = self.config
+        self.info_mode = check_info_mode(kwargs.pop("info_mode", "vector"))
+        max_cycles = check_max_cycles(kwargs.pop("max_cycles", None))
+        max_obstacles = kwargs.pop("info_max_obstacles", None)
+        given = given_task_fields(kwargs.get("task"), kwargs.get("config"))
+        cfg = make_config(kwargs.pop("config", None), **kwargs)
         # Frames come once per control step: the class-level value is the default config's.
         hz = cfg.physics.control_hz
-        self.metadata = {**type(self).metadata, "render_fps": int(hz) if hz == int(hz) else hz}
+        fps = int(hz) if hz == int(hz) else hz
+        self.metadata = {**type(self).metadata, "render_fps": fps}  # type: ignore[misc]
         self.scenario: Scenario = resolve_scenario(cfg.scenario, f"{cfg.task.kind}_default")
         sc = self.scenario
+        self.config: EnvConfig = with_scenario_kind(cfg, sc.task, given)
+        cfg = self.config
         check_scenario_fits(sc, cfg.field)
         check_start_overlaps(sc, cfg.robot.radius, cfg.physics.ball_radius)
         self.robot_names = sc.robot_names()
@@ -159,7 +77,7 @@ class SoccerParallelEnv(ParallelEnv):
         self.agents: list[str] = []
         self._index = {name: i for i, name in enumerate(self.robot_names)}
         self.control_dt = cfg.physics.control_dt
-        self.time_limit = sc.time_limit if sc.time_limit is not None else cfg.task.time_limit
+        self.time_limit = time_limit(cfg, sc.time_limit, given, max_cycles)
         self.max_steps = int(np.ceil(self.time_limit / self.control_dt - 1e-9))
         self._obs = ObservationBuilder(cfg)
         # Distinct space objects per agent, so seeding one leaves the others alone.
@@ -181,6 +99,16 @@ class SoccerParallelEnv(ParallelEnv):
         self._team_sign = np.array([1.0 if t == "blue" else -1.0 for t in self.robot_teams])
         self._team_sign_l = self._team_sign.tolist()
         n_bodies = len(sc.robots) + len(sc.humans)
+        # A finite bound (m, m/s, rad) far outside what the walled pitch allows: PettingZoo's
+        # state_test flags infinite bounds.
+        self._state_space = spaces.Box(
+            -STATE_BOUND, STATE_BOUND, (6 * len(sc.robots) + 4 * len(sc.humans) + 4,), np.float32
+        )
+        self._vector_info = VectorInfo(
+            n_bodies,
+            check_max_obstacles(max_obstacles, n_bodies - 1 + GHOST_SLOTS),
+            tuple(zero_terms(cfg.task.kind)),
+        )
         self._others = [np.delete(np.arange(n_bodies), i) for i in range(len(sc.robots))]
         mat = np.array(self._others, dtype=np.intp)  # (n_r, n_b - 1): all bodies active
         self._others_mat: np.ndarray | None = mat if mat.ndim == 2 else None
@@ -257,8 +185,8 @@ class SoccerParallelEnv(ParallelEnv):
         self._perception.reset(state, self._rng(_PERCEPTION))
         for i, beh in self._robot_behaviours.items():
             beh.reset(i, state, self._rng(_ROBOT, i))
-        for j, beh in enumerate(self._human_behaviours):
-            beh.reset(j, state, self._rng(_HUMAN, j))
+        for j, human in enumerate(self._human_behaviours):
+            human.reset(j, state, self._rng(_HUMAN, j))
         self.agents = list(self.possible_agents)
         self._steps = 0
         self._observe_world()
@@ -297,13 +225,15 @@ class SoccerParallelEnv(ParallelEnv):
         index = self._index
         idx = [index[a] for a in live]
         world, state, cfg = self.world, self._state, self.config
+        assert state is not None  # set by reset()
         rows = stacked_commands(actions, live, cfg.robot)
         dt = self.control_dt
         n = len(self.robot_names)
         cmd = agent_commands(rows, idx, n)
         apply_robot_behaviours(cmd, self._robot_behaviours, state, self._percepts, dt)
         if self._human_behaviours:
-            world.command_humans(*human_commands(self._human_behaviours, state, dt))
+            velocity, active, teleport = human_commands(self._human_behaviours, state, dt)
+            world.command_humans(velocity, active, teleport)  # type: ignore[arg-type]
         for i in range(n):
             if cmd[i][3] > 0.5:
                 world.kick(i)
@@ -374,9 +304,11 @@ class SoccerParallelEnv(ParallelEnv):
         truncs = {a: truncated_all and not t for a, t in terms.items()}
         observations = self._observe_agents(live, idx)
         infos = self._infos(live, idx, terms_list)
-        for agent, i in zip(live, idx, strict=True):
-            if terms[agent] or truncated_all:
-                infos[agent]["episode_metrics"] = self._metrics.result(i, self._success(i))
+        set_costs(infos, live, idx, new_coll_l, state, bodies, active)  # info['cost']
+        if self.info_mode == "full":
+            for agent, i in zip(live, idx, strict=True):
+                if terms[agent] or truncated_all:
+                    infos[agent]["episode_metrics"] = self._metrics.result(i, self._success(i))
         self._prev_gap = gap_l
         self._prev_ball_goal = ball_goal_l
         self.agents = [a for a in self.agents if not (terms[a] or truncs[a])]
@@ -417,7 +349,21 @@ class SoccerParallelEnv(ParallelEnv):
         self, agents: list[str], idx: list[int], reward_terms: list[dict[str, float]]
     ) -> dict[str, dict[str, Any]]:
         assert self._state is not None
-        bodies, bvel, _ = self._bodies_cache
+        bodies, bvel, active = self._bodies_cache
+        if self.info_mode == "vector":
+            return self._vector_info.build(
+                agents,
+                idx,
+                self._percepts,
+                self._state,
+                bodies,
+                bvel,
+                active,
+                None if self._gotoball else self._goals,
+                reward_terms,
+                self._metrics,
+                [self._success(i) for i in range(len(self.robot_names))],
+            )
         return agent_infos(
             agents,
             idx,
@@ -462,6 +408,22 @@ class SoccerParallelEnv(ParallelEnv):
     def percepts(self) -> list[Percept]:
         """The latest percepts, one per robot in ``robot_names`` order."""
         return self._percepts
+
+    def episode_metrics(self, agent: str | None = None) -> dict[str, Any]:
+        """The episode's metrics so far for ``agent`` (default: the first possible agent), as
+        ``info["episode_metrics"]`` has them at the episode's end (``info_mode="full"``); valid
+        after any step, so also when a wrapper (e.g. ``TimeLimit``) cut the episode short."""
+        if self._state is None:
+            raise RuntimeError("call reset() before episode_metrics()")
+        name = self.possible_agents[0] if agent is None else self._check_agent(agent)
+        i = self._index[name]
+        return self._metrics.result(i, self._success(i))
+
+    @property
+    def state_space(self) -> spaces.Box:
+        """The space of :meth:`state`: ``(6 n_robots + 4 n_humans + 4,)`` float32 in
+        ``[-STATE_BOUND, STATE_BOUND]``."""
+        return self._state_space
 
     def state(self) -> np.ndarray:
         """A global ground-truth vector (robot poses and velocities, humans, ball) for CTDE."""

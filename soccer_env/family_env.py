@@ -13,13 +13,16 @@ select models on ``"validation"``; ``"test"`` is for the final report only.
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import gymnasium
 import numpy as np
 
 from soccer_env.scenarios import Scenario
 from soccer_env.scenarios.families import SPLITS, family_names, get_family, make_instance
+
+if TYPE_CHECKING:
+    from soccer_env.gym_envs import GoToBallEnv
 
 TRAIN_POOL = 2**31 - 1
 EVAL_POOL = 50  # instances per family drawn from on validation / test by default
@@ -36,7 +39,11 @@ class GoToBallFamiliesEnv(gymnasium.Env):
         ``task``, ...); a ``mixed`` instance's own perception replaces ``perception``.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
+    # gymnasium.Env annotates its class-level metadata as an instance attribute.
+    metadata: ClassVar[dict[str, Any]] = {  # type: ignore[misc]
+        "render_modes": ["human", "rgb_array"],
+        "render_fps": 20,
+    }
 
     def __init__(
         self,
@@ -62,7 +69,7 @@ class GoToBallFamiliesEnv(gymnasium.Env):
         self.split, self.families, self.pool = split, families, pool
         self.render_mode = render_mode
         self.env_kwargs = dict(env_kwargs)
-        self._current: gymnasium.Env | None = None
+        self._current: GoToBallEnv | None = None
         self.instance: str | None = None  # name of the current episode's scenario
         probe = self._make(make_instance(families[0], split, 0))
         self.observation_space = probe.observation_space
@@ -73,7 +80,7 @@ class GoToBallFamiliesEnv(gymnasium.Env):
         """Hook for subclasses (e.g. a curriculum changing the opponents' tier)."""
         return scenario
 
-    def _make(self, scenario: Scenario) -> gymnasium.Env:
+    def _make(self, scenario: Scenario) -> GoToBallEnv:
         from soccer_env.gym_envs import GoToBallEnv
 
         return GoToBallEnv(
@@ -101,7 +108,8 @@ class GoToBallFamiliesEnv(gymnasium.Env):
     @property
     def overlay(self) -> Any:
         """The current scene's render overlay (None before the first reset)."""
-        return None if self._current is None else self._current.unwrapped.overlay
+        # (_current is a bare GoToBallEnv, its own ``unwrapped``)
+        return None if self._current is None else self._current.overlay
 
     def render(self) -> np.ndarray | None:
         return None if self._current is None else self._current.render()

@@ -6,9 +6,12 @@ controlled robot is ``agent`` (default ``blue_0``); any other robot the scenario
 a dict ``{name: behaviour or (behaviour, params)}``, or None for the env's default (GoToBall: idle;
 Match: team-mates idle, opponents ``ball_chaser`` tier easy). Observation and action
 spaces, rewards and episode ends are those of :class:`soccer_env.env.SoccerParallelEnv` for that
-agent. ``info`` is the agent's info dict (``estimate``, ``truth``, ``robot``, ``target``, ``time``,
-``rewards`` per term, and ``episode_metrics`` at the episode's end). Draw on renders through
-``env.unwrapped.overlay``.
+agent. ``info`` is the agent's info dict: by default (``info_mode="vector"``) fixed-shape numbers
+that ``gymnasium.make_vec`` and replay buffers take, with the metrics so far as ``metrics_*``;
+with ``info_mode="full"`` the structured view a planner reads (``estimate``, ``truth``, ``robot``,
+``target``, ``time``, ``rewards`` per term, and ``episode_metrics`` at the episode's end). However
+an episode ended (a wrapper's ``TimeLimit`` too), ``env.unwrapped.episode_metrics()`` returns its
+metrics. Draw on renders through ``env.unwrapped.overlay``.
 """
 
 from __future__ import annotations
@@ -28,7 +31,10 @@ from soccer_env.scenarios import Scenario, resolve_scenario
 class SoccerGymEnv(gymnasium.Env):
     """Base single-agent env; subclasses fix the task kind."""
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
+    metadata: ClassVar[dict[str, Any]] = {  # type: ignore[misc]
+        "render_modes": ["human", "rgb_array"],
+        "render_fps": 20,
+    }
     TASK = "gotoball"
 
     def __init__(
@@ -40,16 +46,24 @@ class SoccerGymEnv(gymnasium.Env):
         **kwargs: Any,
     ) -> None:
         task = kwargs.pop("task", None)
+        # A dict naming the kind: the env then knows the kind is the caller's (not the scenario's)
+        # and which other fields (a time limit) the caller set.
         if task is None or isinstance(task, str):
             if task not in (None, self.TASK):
                 raise ValueError(
                     f"task must be {self.TASK!r} for {type(self).__name__}, got {task!r}"
                 )
-            task = TaskConfig(kind=self.TASK)
+            task = {"kind": self.TASK}
         elif isinstance(task, dict):
-            task = TaskConfig(**{**task, "kind": self.TASK})
-        elif isinstance(task, TaskConfig):
-            task = dataclasses.replace(task, kind=self.TASK)
+            task = {**task, "kind": self.TASK}
+        elif isinstance(task, TaskConfig):  # its non-default fields, as the parallel env reads it
+            default = TaskConfig()
+            changed = {
+                f.name: getattr(task, f.name)
+                for f in dataclasses.fields(task)
+                if getattr(task, f.name) != getattr(default, f.name)
+            }
+            task = {**changed, "kind": self.TASK}
         else:
             raise ValueError(f"task must be a TaskConfig, dict or None, got {task!r}")
         scenario = resolve_scenario(kwargs.pop("scenario", None), f"{self.TASK}_default")
@@ -68,7 +82,8 @@ class SoccerGymEnv(gymnasium.Env):
         )
         self.render_mode = render_mode
         # The parallel env's frame rate follows the configured control rate.
-        self.metadata = {**type(self).metadata, "render_fps": self.par.metadata["render_fps"]}
+        fps = self.par.metadata["render_fps"]
+        self.metadata = {**type(self).metadata, "render_fps": fps}  # type: ignore[misc]
         self.observation_space = self.par.observation_space(agent)
         self.action_space = self.par.action_space(agent)
 
@@ -104,6 +119,11 @@ class SoccerGymEnv(gymnasium.Env):
             else:
                 raise ValueError(f"others must be a behaviour name, a dict or None, got {others!r}")
         return out
+
+    def episode_metrics(self) -> dict[str, Any]:
+        """The controlled robot's episode metrics so far (``info["episode_metrics"]`` at the end
+        with ``info_mode="full"``); valid however the episode ended, e.g. by ``TimeLimit``."""
+        return self.par.episode_metrics(self.agent)
 
     @property
     def overlay(self) -> Overlay:

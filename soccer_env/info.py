@@ -1,9 +1,12 @@
-"""The per-agent ``info`` dict (estimate vs truth, clearly separated) and the ground-truth percepts.
+"""The structured ``info[agent]`` of ``info_mode="full"`` (estimate vs truth, clearly separated)
+and the ground-truth percepts.
 
-Layout (also in ``SoccerParallelEnv``'s docstring): ``estimate`` (from the robot's Percept),
+This is the one route to the variable-length data a planner reads (the controllers in ``agents``
+need it); the default ``info_mode="vector"`` is :mod:`soccer_env.info_vector`. Layout (also in
+``SoccerParallelEnv``'s docstring): ``estimate`` (the robot's Percept's own arrays, not copied),
 ``truth`` (ground truth, for metrics and privileged learning), ``robot`` (radius, team, camera,
-limits), ``target``, ``time``, ``rewards`` (per term), and ``episode_metrics`` at the agent's last
-step.
+limits), ``target`` (None until the ball is seen, in gotoball), ``time``, ``cost`` (per-step
+safety cost), ``rewards`` (per term), and ``episode_metrics`` at the agent's last step.
 """
 
 from __future__ import annotations
@@ -63,6 +66,10 @@ def perfect_percepts(
     pose, vel = state.robot_pose.copy(), state.robot_velocity.copy()
     ball = np.empty((len(others), 2))
     ball[:] = state.ball_position  # one row per percept
+    obst: Any
+    ovel: Any
+    ids_all: Any
+    ages: Any
     if gather is not None:
         obst, ovel, ids_all = bodies[gather], bvel[gather], gather.copy()
         ages = np.zeros(gather.shape)
@@ -157,6 +164,7 @@ def agent_infos(
             "robot": robot,
             "target": target,
             "time": time,
+            "cost": 0.0,
             "rewards": terms,
         }
     return out

@@ -163,3 +163,33 @@ class EpisodeMetrics:
             "goals": int(self.goals[team]),
             "goals_conceded": int(self.goals[other]),
         }
+
+    def flat(self, i: int, success: bool) -> dict[str, Any]:
+        """Robot ``i``'s metrics so far as fixed-key numbers (the ``metrics_*`` entries of the
+        default, vector-safe ``info``): what :meth:`result` reports, with every optional value
+        replaced by 0.0 plus a flag (``metrics_reached_ball``, ``metrics_ball_seen``,
+        ``metrics_min_clearance_known``) and ``collisions_by_type`` spread into one key per
+        type. Python scalars only, so Gymnasium's vector envs batch them with their own dtype."""
+        team = self.teams[i]
+        other = "red" if team == "blue" else "blue"
+        counts = self.collisions[i].tolist()
+        ttb, first = self.time_to_ball[i], self.time_to_first_sight[i]
+        clearance = float(self.min_clearance[i])
+        known = math.isfinite(clearance)
+        out: dict[str, Any] = {"metrics_collisions": int(sum(counts))}
+        for name, count in zip(COLLISION_TYPES, counts, strict=True):
+            out[f"metrics_collisions_{name}"] = int(count)
+        out.update(
+            metrics_time_to_ball=0.0 if ttb is None else float(ttb),
+            metrics_reached_ball=ttb is not None,
+            metrics_time_to_first_sight=0.0 if first is None else float(first),
+            metrics_ball_seen=first is not None,
+            metrics_time_to_ball_lower_bound=float(self.time_to_ball_lower_bound[i]),
+            metrics_success=bool(success),
+            metrics_path_length=float(self.path_length[i]),
+            metrics_min_clearance=clearance if known else 0.0,
+            metrics_min_clearance_known=known,
+            metrics_goals=int(self.goals[team]),
+            metrics_goals_conceded=int(self.goals[other]),
+        )
+        return out

@@ -30,7 +30,7 @@ ESTIMATE: Color = (255, 255, 255)
 class _Item:
     kind: str  # "polyline" | "circles"
     points: np.ndarray  # (m, 2) world frame
-    color: Color
+    color: tuple[int, ...]  # tuple() of the Color passed in (pygame also takes RGBA)
     size: float  # line width in pixels, or circle radius in metres
 
 

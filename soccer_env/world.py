@@ -190,7 +190,8 @@ class World:
         self._angles = [b.angle for b in self.robot_bodies]
         for body, pos in zip(self.human_bodies, np.asarray(human_position, float), strict=True):
             body.position = (float(pos[0]), float(pos[1]))
-        self.ball_body.position = tuple(float(v) for v in ball_position)
+        bx, by = (float(v) for v in ball_position)
+        self.ball_body.position = (bx, by)
         self.space.reindex_static()
         if human_active is not None:
             for j, act in enumerate(np.asarray(human_active, bool)):
@@ -219,8 +220,8 @@ class World:
         for j, body in enumerate(self.human_bodies):
             if active is not None and bool(active[j]) != current[j]:
                 self.set_human_active(j, bool(active[j]))
-            if teleport is not None and teleport[j] is not None:
-                body.position = (float(teleport[j][0]), float(teleport[j][1]))
+            if teleport is not None and (to := teleport[j]) is not None:
+                body.position = (float(to[0]), float(to[1]))
                 if self.human_active[j]:
                     self.space.reindex_shapes_for_body(body)
             _set_vel(handles[j], (float(velocity[j][0]), float(velocity[j][1])))

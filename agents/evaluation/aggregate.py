@@ -263,8 +263,8 @@ def aggregate(
         for y in table.controllers:
             if y == ref:
                 continue
-            data = [table.scores[k][ref], table.scores[k][y]]
-            (est,) = _interval(data, poi, poi_reps, "poi", k, ref, y)
+            pair = [table.scores[k][ref], table.scores[k][y]]
+            (est,) = _interval(pair, poi, poi_reps, "poi", k, ref, y)
             pairs.append({"x": ref, "y": y, **est})
         out["probability_of_improvement"][k] = pairs
     return out

@@ -16,7 +16,7 @@ import os
 import threading
 import time
 from collections.abc import Iterator, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from pathlib import Path
 from typing import Any
 
@@ -75,7 +75,7 @@ def run_processes(
     pending = list(reversed(tasks))
     init = (settings, os.getpid())
     with ProcessPoolExecutor(workers, ctx, initializer=_init_worker, initargs=init) as ex:
-        futures = set()
+        futures: set[Future[dict[str, Any]]] = set()
         while pending or futures:
             while pending and len(futures) < 2 * workers:
                 futures.add(ex.submit(_run_in_worker, pending.pop()))
@@ -116,7 +116,9 @@ def run_ray(
         while pending or in_flight:
             while pending and idle:
                 actor = idle.pop()
-                in_flight[actor.run.remote(pending.pop())] = actor
+                # ray types a handle as ActorHandle[T] | type[T]; on the type[T] side an
+                # undecorated method has no .remote (the handle's has).
+                in_flight[actor.run.remote(pending.pop())] = actor  # type: ignore[union-attr]
             done, _ = ray.wait(list(in_flight), num_returns=1)
             for ref in done:
                 idle.append(in_flight.pop(ref))

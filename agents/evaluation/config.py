@@ -335,7 +335,9 @@ def build_parser() -> argparse.ArgumentParser:
         elif f.default is not dataclasses.MISSING:
             default = f.default
         else:
-            default = f.default_factory()  # type: ignore[misc]
+            factory = f.default_factory
+            assert callable(factory)  # every EvalConfig field has a default or a default_factory
+            default = factory()
         kw: dict[str, Any] = {"dest": f.name, "help": meta["help"]}
         action = meta.get("action")
         if action in ("store_true", "store_false"):

@@ -9,6 +9,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import importlib
+import json
 import time
 import traceback
 import zlib
@@ -135,7 +136,7 @@ class EpisodeRunner:
 
     settings: RunSettings
     _envs: dict[tuple[Any, bool], Any] = field(default_factory=dict)
-    _controllers: dict[ControllerSpec, Any] = field(default_factory=dict)
+    _controllers: dict[tuple[str, str, str], Any] = field(default_factory=dict)
     _source: ScenarioSource | None = None
 
     def __post_init__(self) -> None:
@@ -169,12 +170,18 @@ class EpisodeRunner:
             self._envs[key] = make_env(self.settings, self.scenario(task), render)
         return self._envs[key]
 
+    @staticmethod
+    def _controller_key(spec: ControllerSpec) -> tuple[str, str, str]:
+        # By value, not the spec itself: kwargs may hold dicts or lists (unhashable).
+        return (spec.label, spec.name, json.dumps(dict(spec.kwargs), sort_keys=True, default=repr))
+
     def controller(self, spec: ControllerSpec) -> Any:
-        if spec not in self._controllers:
+        key = self._controller_key(spec)
+        if key not in self._controllers:
             import agents
 
-            self._controllers[spec] = agents.make(spec.name, **dict(spec.kwargs))
-        return self._controllers[spec]
+            self._controllers[key] = agents.make(spec.name, **dict(spec.kwargs))
+        return self._controllers[key]
 
     @staticmethod
     def _close(env: Any) -> None:
@@ -230,10 +237,13 @@ class EpisodeRunner:
                 rec["steps"] += 1
                 if terminated or truncated:
                     break
-            rec["metrics"] = info["episode_metrics"]
+            rec["metrics"] = env.unwrapped.episode_metrics()
             stats = getattr(ctrl, "episode_stats", None)
             if callable(stats):
                 rec["controller_stats"] = stats().get("counts")
+            shield = getattr(ctrl, "shield_metrics", None)  # agents.shield.SafetyShield
+            if callable(shield):
+                rec["shield"] = shield()
             if task.record_path is not None:
                 frames.append(_frame(env, ctrl))
                 from agents.evaluation.recording import write_video
@@ -246,7 +256,7 @@ class EpisodeRunner:
             rec["traceback"] = traceback.format_exc(limit=6)
             # The env and controller may be in a broken state: rebuild them next time.
             broken = self._envs.pop(self._env_key(task, render), None)
-            self._controllers.pop(task.controller, None)
+            self._controllers.pop(self._controller_key(task.controller), None)
             if broken is not None:
                 self._close(broken)
         rec["timing"] = {
@@ -267,13 +277,14 @@ def make_env(settings: RunSettings, scenario: Any, render: bool) -> Any:
         from soccer_env.scenarios import get_scenario
 
         scenario = apply_overrides(get_scenario(scenario), settings.time_limit, settings.ball_known)
+    # The controllers read the structured info (info_mode="full"); env_kwargs may override it.
     return gymnasium.make(
         "soccer_env/GoToBall-v0",
         scenario=scenario,
         perception=settings.env_perception,
         render_mode="rgb_array" if render else None,
         disable_env_checker=True,
-        **dict(settings.env_kwargs),
+        **{"info_mode": "full", **dict(settings.env_kwargs)},
     )
 
 

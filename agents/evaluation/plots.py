@@ -137,7 +137,8 @@ def _pareto_panel(
     drawn at ``cap`` with a ``>T`` label; labels of coinciding points are stacked."""
     pts = [(r["time_to_ball"].value, r["collisions"].value) for r in rows]
     front = pareto_front(pts)
-    drawn, seen = [], {}
+    drawn: list[tuple[float, float]] = []  # front points
+    seen: dict[tuple[float, float], int] = {}  # labels drawn at each (rounded) spot
     for r, on, (x, y) in zip(rows, front, pts, strict=True):
         if math.isnan(x) or math.isnan(y):
             continue

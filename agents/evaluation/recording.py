@@ -25,7 +25,9 @@ def write_video(frames: Sequence[np.ndarray], path: str | Path, fps: float = 20.
             p, [np.asarray(f, dtype=np.uint8) for f in frames], duration=1000.0 / fps, loop=0
         )
     elif suffix == ".mp4":
-        with imageio.get_writer(p, fps=fps, codec="libx264", macro_block_size=2) as w:
+        # (not `with ... as w`: imageio's stub types Writer.__enter__ as the base class)
+        w = imageio.get_writer(p, fps=fps, codec="libx264", macro_block_size=2)
+        with w:
             for f in frames:
                 w.append_data(np.asarray(f, dtype=np.uint8))
     else:

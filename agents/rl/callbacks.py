@@ -98,10 +98,8 @@ class MetricsEvalCallback(EvalCallback):
             self.logger.record("eval/collisions", coll)
             self.logger.record("eval/time_to_ball", ttb_med)
             if self.log_path is not None:
-                np.savez(
-                    Path(self.log_path).with_name(METRICS_FILE),
-                    **{k: np.asarray(v) for k, v in self.metric_log.items()},
-                )
+                arrays: dict[str, Any] = {k: np.asarray(v) for k, v in self.metric_log.items()}
+                np.savez(Path(self.log_path).with_name(METRICS_FILE), **arrays)
         return keep_going
 
 

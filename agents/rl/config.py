@@ -120,7 +120,7 @@ class TrainConfig:
                 raise ValueError(f"{name} must be an int >= {lo}, got {v!r}")
         if self.gradient_steps == 0 or self.gradient_steps < -1:
             raise ValueError(f"gradient_steps must be >= 1 or -1, got {self.gradient_steps!r}")
-        for name, lo, hi in (
+        for name, low, high in (
             ("learning_rate", 0.0, 1.0),
             ("gamma", 0.0, 1.0),
             ("gae_lambda", 0.0, 1.0),
@@ -130,8 +130,8 @@ class TrainConfig:
             ("time_budget", 0.0, 1e7),
         ):
             v = getattr(self, name)
-            if not isinstance(v, (int, float)) or not lo <= v <= hi or v != v:
-                raise ValueError(f"{name} must be in [{lo}, {hi}], got {v!r}")
+            if not isinstance(v, (int, float)) or not low <= v <= high or v != v:
+                raise ValueError(f"{name} must be in [{low}, {high}], got {v!r}")
         if not self.net_arch or any(not isinstance(w, int) or w < 1 for w in self.net_arch):
             raise ValueError(f"net_arch must be positive ints, got {self.net_arch!r}")
         if self.time_limit is not None and not (

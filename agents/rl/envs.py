@@ -28,6 +28,7 @@ from typing import Any
 
 import gymnasium
 import numpy as np
+from gymnasium.core import RenderFrame
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import (
     DummyVecEnv,
@@ -166,13 +167,15 @@ class ScenarioMixture(gymnasium.Env):
             sc = self.base_scenarios[i]
             if self._tier is not None:
                 sc = retier(sc, self._tier)
+            task: dict[str, Any] = {"task": dict(self.task)} if self.task else {}
             self._envs[i] = gymnasium.make(
                 self.env_id,
                 scenario=sc,
                 perception=self._perception,
                 n_obs_bodies=self.n_obs_bodies,
                 render_mode=self.render_mode,
-                **({"task": dict(self.task)} if self.task else {}),
+                info_mode="full",  # episode_metrics at the end (is_success, callbacks)
+                **task,
             ).unwrapped
         return self._envs[i]
 
@@ -208,7 +211,7 @@ class ScenarioMixture(gymnasium.Env):
                 info["is_success"] = bool(em["success"])  # read by SB3's EvalCallback
         return obs, float(rew), bool(term), bool(trunc), info
 
-    def render(self) -> np.ndarray | None:
+    def render(self) -> RenderFrame | list[RenderFrame] | None:  # whatever env_id's env renders
         return None if self._current is None else self._current.render()
 
     def close(self) -> None:

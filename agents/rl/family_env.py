@@ -67,7 +67,12 @@ class FamilyMixture(GoToBallFamiliesEnv):
             )
         self.env_id = env_id
         self._tier = tier
-        kwargs: dict[str, Any] = {"perception": perception, "n_obs_bodies": n_obs_bodies}
+        # info_mode "full": episode_metrics at the end (is_success, the curves' callbacks).
+        kwargs: dict[str, Any] = {
+            "perception": perception,
+            "n_obs_bodies": n_obs_bodies,
+            "info_mode": "full",
+        }
         if task:
             kwargs["task"] = dict(task)
         super().__init__(split, families, pool, render_mode, **kwargs)

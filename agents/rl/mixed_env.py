@@ -12,7 +12,7 @@ issue 13 asks for library results no worse than before.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, SupportsFloat
 
 import gymnasium
 import numpy as np
@@ -66,7 +66,9 @@ class SceneMixture(gymnasium.Env):
         self._current = self.second if pick else self.first
         return self._current.reset(seed=int(self.np_random.integers(2**31 - 1)), options=options)
 
-    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+    def step(
+        self, action: np.ndarray
+    ) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:  # the child's, as is
         if self._current is None:
             raise RuntimeError("call reset() before step()")
         return self._current.step(action)

@@ -112,7 +112,9 @@ class SharedPolicyVecEnv(VecEnv):
             par.observation_space(self.agents[0]),
             par.action_space(self.agents[0]),
         )
-        self._dim = int(np.prod(self.observation_space.shape))
+        obs_shape = self.observation_space.shape
+        assert obs_shape is not None  # the soccer env's observation space is a Box
+        self._dim = int(np.prod(obs_shape))
         self._rebuild = [False] * n_envs
         self._actions: np.ndarray | None = None
         self._returns = np.zeros(self.num_envs)
@@ -248,6 +250,7 @@ def make_shared_vec_env(cfg: TrainConfig, *, eval_env: bool = False) -> SharedPo
             scenario=sc,
             perception=perception,
             n_obs_bodies=cfg.n_obs_bodies,
+            info_mode="full",  # episode_metrics at the end (is_success, callbacks)
         )
 
     venv = SharedPolicyVecEnv(make, 1 if eval_env else cfg.n_envs, agents)

@@ -25,8 +25,9 @@ from __future__ import annotations
 import json
 import pickle
 import zipfile
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -34,6 +35,9 @@ from agents.base import Controller
 from agents.rl.envs import observation_signature, signature_mismatch, stacks_raw_frames
 from agents.rl.search_memory import SIZE as SEARCH_SIZE
 from agents.rl.search_memory import SearchMemory
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.base_class import BaseAlgorithm
 
 MODEL_FILE, STATS_FILE, CONFIG_FILE = "model.zip", "vecnormalize.pkl", "config.json"
 
@@ -114,6 +118,7 @@ class SB3Controller(Controller):
     def normalise(self, observation: np.ndarray) -> np.ndarray:
         obs = np.asarray(observation, dtype=np.float64)
         if self._mean is not None:
+            assert self._std is not None  # obs_var is given with obs_mean
             obs = np.clip((obs - self._mean) / self._std, -self._clip, self._clip)
         return obs.astype(np.float32)
 
@@ -220,7 +225,7 @@ def _resolve(path: str | Path) -> tuple[Path, Path]:
     return p, p.parent
 
 
-def _recurrent_ppo() -> type:
+def _recurrent_ppo() -> type[BaseAlgorithm]:
     try:
         from sb3_contrib import RecurrentPPO
     except ImportError as exc:  # an optional dependency (the ``rl`` extra)
@@ -228,10 +233,14 @@ def _recurrent_ppo() -> type:
     return RecurrentPPO
 
 
-def _algo_of(zip_path: Path, config: dict[str, Any]) -> type:
+def _algo_of(zip_path: Path, config: dict[str, Any]) -> type[BaseAlgorithm]:
     from stable_baselines3 import PPO, SAC
 
-    table = {"ppo": lambda: PPO, "sac": lambda: SAC, "recurrent_ppo": _recurrent_ppo}
+    table: dict[str, Callable[[], type[BaseAlgorithm]]] = {
+        "ppo": lambda: PPO,
+        "sac": lambda: SAC,
+        "recurrent_ppo": _recurrent_ppo,
+    }
     if config.get("algo") in table:
         return table[config["algo"]]()
     with zipfile.ZipFile(zip_path) as zf:
@@ -316,7 +325,9 @@ def load_sb3_controller(
     if config.get("train", {}).get("search_memory", False) and env_shape:
         env_shape = [env_shape[0] + SEARCH_SIZE]  # the features are part of every frame
     want = [env_shape[0] * k, *env_shape[1:]] if env_shape else env_shape
-    shape = tuple(model.observation_space.shape)
+    model_shape = model.observation_space.shape
+    assert model_shape is not None  # SB3 models of this env have a Box observation space
+    shape = tuple(model_shape)
     if list(shape) != want:  # no config, or a config that does not match
         stacked = f" x frame_stack {k} = {want}" if k > 1 else ""
         hint = ""

@@ -31,6 +31,7 @@ from sb3_contrib import RecurrentPPO
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecEnv, unwrap_vec_normalize
 
 from agents.rl.callbacks import (
@@ -72,7 +73,7 @@ def config_signature(cfg: TrainConfig) -> dict[str, Any]:
 
 
 def _build_model(cfg: TrainConfig, venv: VecEnv, tb: Path) -> BaseAlgorithm:
-    common = dict(
+    common: dict[str, Any] = dict(
         env=venv,
         learning_rate=cfg.learning_rate,
         gamma=cfg.gamma,
@@ -83,7 +84,7 @@ def _build_model(cfg: TrainConfig, venv: VecEnv, tb: Path) -> BaseAlgorithm:
         device="cpu",
         verbose=cfg.verbose,
     )
-    ppo = dict(
+    ppo: dict[str, Any] = dict(
         n_steps=cfg.n_steps,
         n_epochs=cfg.n_epochs,
         gae_lambda=cfg.gae_lambda,
@@ -170,7 +171,7 @@ def train(cfg: TrainConfig, extra_callbacks: list[BaseCallback] | None = None) -
             ckpt, env=venv, device="cpu", tensorboard_log=str(log / "tb")
         )
         buf = ckpt.with_name(f"ckpt_replay_buffer_{n}_steps.pkl")
-        if cfg.algo == "sac" and buf.exists():
+        if isinstance(model, OffPolicyAlgorithm) and buf.exists():  # SAC
             model.load_replay_buffer(buf)
         elif cfg.algo == "sac":
             warnings.warn(
@@ -230,7 +231,7 @@ def train(cfg: TrainConfig, extra_callbacks: list[BaseCallback] | None = None) -
     norm = unwrap_vec_normalize(venv)
     if norm is not None:
         norm.save(str(log / "checkpoints" / f"ckpt_vecnormalize_{done}_steps.pkl"))
-    if cfg.checkpoint_replay_buffer and cfg.algo == "sac":
+    if cfg.checkpoint_replay_buffer and isinstance(model, OffPolicyAlgorithm):  # SAC
         model.save_replay_buffer(log / "checkpoints" / f"ckpt_replay_buffer_{done}_steps.pkl")
 
     last_eval = {k: float(v[-1]) for k, v in eval_cb.metric_log.items() if v}

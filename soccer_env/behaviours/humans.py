@@ -29,10 +29,15 @@ def parking_spot(field: FieldGeometry, index: int) -> np.ndarray:
 
 
 def _positive(name: str, value: object, allow_zero: bool = False, allow_inf: bool = False) -> float:
-    ok = isinstance(value, Real) and not isinstance(value, bool) and not math.isnan(value)
-    if ok:
-        ok = (value >= 0 if allow_zero else value > 0) and (allow_inf or math.isfinite(value))
-    if not ok:
+    # Rejects `value < 0` / `value <= 0`, i.e. `not value >= 0` / `not value > 0` once NaN is
+    # excluded, written with < and <= because numbers.Real declares only __lt__ and __le__.
+    if (
+        not isinstance(value, Real)
+        or isinstance(value, bool)
+        or math.isnan(value)
+        or (value < 0 if allow_zero else value <= 0)
+        or not (allow_inf or math.isfinite(value))
+    ):
         bound = ">= 0" if allow_zero else "> 0"
         raise ValueError(
             f"{name}: must be a {'' if allow_inf else 'finite '}number {bound}, got {value!r}"

@@ -10,6 +10,7 @@ All act on their own (noisy, delayed) percept and return SI body-frame commands
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -82,7 +83,7 @@ class _TargetTracker(ScriptedRobot):
     again is no news either); a lost target is dead-reckoned with its last velocity for up to
     2 s."""
 
-    def __init__(self, target: str = "blue_0", **skill: float | str | None) -> None:
+    def __init__(self, target: str = "blue_0", **skill: Any) -> None:  # ScriptedRobot's kwargs
         if not isinstance(target, str):
             raise ValueError(f"target: expected a robot name such as 'blue_0', got {target!r}")
         super().__init__(**skill)
@@ -221,7 +222,7 @@ class Goalie(ScriptedRobot):
         ``0.4 + 0.8 * aggressiveness`` (bolder goalies stand further out).
     """
 
-    def __init__(self, line_offset: float | None = None, **skill: float | str | None) -> None:
+    def __init__(self, line_offset: float | None = None, **skill: Any) -> None:
         super().__init__(**skill)
         if line_offset is None:
             line_offset = 0.4 + 0.8 * self.skill.aggressiveness

@@ -93,7 +93,7 @@ class PerceptionConfig:
                     raise ValueError(
                         f"perception.latency_steps: expected an integer >= 0, got {value!r}"
                     )
-                if value > MAX_LATENCY_STEPS:
+                if int(value) > MAX_LATENCY_STEPS:  # int() is exact for an Integral
                     raise ValueError(
                         f"perception.latency_steps: must be in [0, {MAX_LATENCY_STEPS}] control "
                         f"steps (the past estimates are kept in memory), got {value!r}"
@@ -105,7 +105,9 @@ class PerceptionConfig:
             if not math.isfinite(value):
                 raise ValueError(f"perception.{f.name}: must be finite, got {value!r}")
             if f.name in _PROBABILITIES:
-                if not 0.0 <= value <= 1.0:
+                # == `not 0.0 <= value <= 1.0` for a finite value; numbers.Real declares only
+                # __lt__/__le__, so the chained form does not type-check.
+                if value < 0.0 or not value <= 1.0:
                     raise ValueError(f"perception.{f.name}: must be in [0, 1], got {value!r}")
             elif value < 0.0:
                 raise ValueError(f"perception.{f.name}: must be >= 0, got {value!r}")

@@ -226,7 +226,8 @@ class DetectionModel:
         if self._flicker:
             stay = u[0, :, :, :n_b] >= c.p_flicker_off
             turn = u[1, :, :, :n_b] < c.p_flicker_on
-            self._chain = chain = run_flicker(self.flicker_on, stay, turn)
+            self._chain: np.ndarray | None = run_flicker(self.flicker_on, stay, turn)
+            chain = self._chain
             gate[:, :, :n_b] &= chain
         else:
             self._chain = None

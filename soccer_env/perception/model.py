@@ -36,13 +36,13 @@ class NoisyPerception:
     def __init__(self, config: PerceptionConfig | None = None, *, dt: float) -> None:
         if not (isinstance(dt, Real) and not isinstance(dt, bool) and dt > 0.0 and np.isfinite(dt)):
             raise ValueError(f"perception dt: must be a finite number > 0 s, got {dt!r}")
-        self.config = config if config is not None else PerceptionConfig()
+        self.config: PerceptionConfig = config if config is not None else PerceptionConfig()
         self.dt = float(dt)
-        self._pose = PoseEstimator(self.config, self.dt)
-        self._det = DetectionModel(self.config, self.dt)
+        self._pose: PoseEstimator = PoseEstimator(self.config, self.dt)
+        self._det: DetectionModel = DetectionModel(self.config, self.dt)
         self._rng: np.random.Generator | None = None
         self._last: Detections | None = None
-        self._stepped = False  # perceive has run (then self._last None means: not built yet)
+        self._stepped: bool = False  # perceive has run (then self._last None means: not built yet)
         self._fresh_rows: list[np.ndarray] | None = []
         self._known: BallModel | None = None
 
@@ -69,6 +69,7 @@ class NoisyPerception:
         (ghosts included), not remembered. Built on first access (a diagnostic)."""
         if self._fresh_rows is None:
             det, cuts = self.last, self._cuts
+            assert det is not None  # _fresh_rows is None only after a perceive
             fresh_all = det.fresh[det.report]
             rows = []
             for i in range(len(cuts) - 1):

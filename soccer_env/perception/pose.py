@@ -152,7 +152,8 @@ class PoseEstimator:
         else:
             self._last = (k, None, None)
         est[:, 2] = wrapped
-        vel = velocity + self._vnoise[k] if self._vel_noisy else velocity.astype(float)
+        vnoise = self._vnoise  # not None exactly when self._vel_noisy (see _draw_block)
+        vel = velocity + vnoise[k] if vnoise is not None else velocity.astype(float)
         lat = self.config.latency_steps
         if lat == 0:
             return est, vel, heading, rot_est

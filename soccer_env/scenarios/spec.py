@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from soccer_env.config import FieldConfig, unknown_key_error
+from soccer_env.config import TASKS, FieldConfig, unknown_key_error
 from soccer_env.validation import check_params, is_real
 
 EXTERNAL = "external"
@@ -134,7 +134,9 @@ class HumanSpec:
 @dataclass(frozen=True)
 class Scenario:
     """A named starting situation. ``perception`` (if not None) replaces the env's perception
-    config; ``time_limit`` (if not None) replaces the task's."""
+    config; ``time_limit`` (if not None) replaces the task's default (a time limit the caller
+    gives wins); ``task`` (if not None) is the task kind the env builds when the caller names
+    none."""
 
     name: str
     robots: tuple[RobotSpec, ...]
@@ -144,6 +146,7 @@ class Scenario:
     perception: Any = None
     time_limit: float | None = None  # s
     description: str = ""
+    task: str | None = None  # the task the scene is for ("gotoball" | "match"); None: either
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -170,6 +173,10 @@ class Scenario:
             is_real(self.time_limit) and 0 < self.time_limit <= 1e6
         ):
             raise ValueError(f"scenario.time_limit must be in (0, 1e6] s, got {self.time_limit!r}")
+        if self.task is not None and self.task not in TASKS:
+            raise ValueError(
+                f"scenario.task must be one of {list(TASKS)} or absent, got {self.task!r}"
+            )
 
     def robot_names(self) -> tuple[str, ...]:
         counts = {t: 0 for t in TEAMS}
@@ -332,7 +339,9 @@ def sample_start(
     if scenario.ball is not None:
         placed.append((scenario.ball[0], scenario.ball[1], ball_radius))
 
-    def draw(region: tuple[float, ...], radius: float, body: str) -> tuple[float, float]:
+    def draw(region: tuple[float, ...] | None, radius: float, body: str) -> tuple[float, float]:
+        # Called for bodies without a fixed position: _placement gave them a region.
+        assert region is not None
         for _ in range(100):
             x = float(rng.uniform(region[0], region[1]))
             y = float(rng.uniform(region[2], region[3]))

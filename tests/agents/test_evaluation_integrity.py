@@ -381,3 +381,12 @@ def test_killing_the_parent_leaves_no_worker_processes(tmp_path):
         for pid in workers:  # only the processes this test started
             if _alive(pid):
                 os.kill(pid, signal.SIGKILL)
+
+
+def test_dict_valued_controller_kwargs_run(tmp_path):
+    # Specs are cached by value: a dict in the kwargs (unhashable) must not fail the episode.
+    spec = ("shield:straight_chaser", {"shield": {"margin": 0.15}})
+    res = evaluate(
+        EvalConfig(controllers=[spec], scenarios=["gotoball_default"], episodes=2, **FAST)
+    )
+    assert [r["status"] for r in res.records] == ["ok", "ok"]

@@ -53,7 +53,9 @@ def ppo_run(tmp_path_factory):
 
 
 def run_episode(ctrl: Controller, seed: int, time_limit: float = 6.0) -> tuple[int, dict]:
-    env = gymnasium.make("soccer_env/GoToBall-v0", task={"time_limit": time_limit})
+    env = gymnasium.make(
+        "soccer_env/GoToBall-v0", task={"time_limit": time_limit}, info_mode="full"
+    )
     obs, info = env.reset(seed=seed)
     ctrl.reset(seed, info)
     steps = 0

@@ -31,7 +31,7 @@ def blocking_episode(opponent: str, tier: str, seed: int) -> dict:
             ],
         }
     )
-    env = soccer_env.parallel_env(scenario=scenario, perception="default")
+    env = soccer_env.parallel_env(info_mode="full", scenario=scenario, perception="default")
     robot = RobotConfig()
     _, info = env.reset(seed=seed)
     for _ in range(400):

@@ -35,7 +35,7 @@ def test_invalid_values_name_field_and_range(cls, kwargs, needle):
 
 def test_unknown_kwarg_suggests_closest_name():
     with pytest.raises(ValueError, match="Did you mean 'scenario'"):
-        soccer_env.parallel_env(scenarioo="paper_fig10")
+        soccer_env.parallel_env(info_mode="full", scenarioo="paper_fig10")
     with pytest.raises(ValueError, match="Did you mean 'vx_max'"):
         make_config(robot={"vxmax": 1.0})
 
@@ -49,7 +49,7 @@ def test_section_dicts_override_only_given_keys():
 
 
 def test_env_uses_config_limits():
-    env = soccer_env.parallel_env(robot={"vx_max": 1.0})
+    env = soccer_env.parallel_env(info_mode="full", robot={"vx_max": 1.0})
     _, infos = env.reset(seed=0)
     assert infos["blue_0"]["robot"]["limits"]["vx_max"] == 1.0
 

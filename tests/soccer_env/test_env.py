@@ -41,22 +41,22 @@ def rollout(env, seed, steps=60, action_seed=0):
 
 
 def test_same_seed_same_trajectory_different_seed_different_start():
-    t1, s1 = rollout(soccer_env.parallel_env(task="match"), seed=7)
-    t2, s2 = rollout(soccer_env.parallel_env(task="match"), seed=7)
+    t1, s1 = rollout(soccer_env.parallel_env(info_mode="full", task="match"), seed=7)
+    t2, s2 = rollout(soccer_env.parallel_env(info_mode="full", task="match"), seed=7)
     np.testing.assert_array_equal(t1, t2)
     np.testing.assert_array_equal(s1, s2)
-    t3, _ = rollout(soccer_env.parallel_env(task="match"), seed=8, steps=0)
+    t3, _ = rollout(soccer_env.parallel_env(info_mode="full", task="match"), seed=8, steps=0)
     assert not np.array_equal(t1[0], t3[0])
 
 
 def test_unseeded_resets_continue_the_seeded_stream():
-    e1, e2 = soccer_env.parallel_env(), soccer_env.parallel_env()
+    e1, e2 = soccer_env.parallel_env(info_mode="full"), soccer_env.parallel_env(info_mode="full")
     e1.reset(seed=3)
     e2.reset(seed=3)
     o1, _ = e1.reset()
     o2, _ = e2.reset()
     np.testing.assert_array_equal(o1["blue_0"], o2["blue_0"])
-    o3, _ = soccer_env.parallel_env().reset(seed=3)
+    o3, _ = soccer_env.parallel_env(info_mode="full").reset(seed=3)
     assert not np.array_equal(o1["blue_0"], o3["blue_0"])
 
 
@@ -104,7 +104,7 @@ def test_consumers_get_independent_streams(monkeypatch):
     monkeypatch.setitem(HUMAN_BEHAVIOURS, "test_teleport", Teleporter)
     draws = []
     for humans in ((), (HumanSpec(position=(0.0, 5.0), behaviour="test_teleport"),)):
-        env = soccer_env.parallel_env(scenario=scenario_with(humans))
+        env = soccer_env.parallel_env(info_mode="full", scenario=scenario_with(humans))
         env.reset(seed=11)
         for _ in range(5):
             env.step({"blue_0": np.zeros(4, np.float32)})
@@ -117,7 +117,8 @@ def test_human_commands_move_teleport_and_deactivate(monkeypatch):
     monkeypatch.setitem(ROBOT_BEHAVIOURS, "test_random", RandomWalker)
     monkeypatch.setitem(HUMAN_BEHAVIOURS, "test_teleport", Teleporter)
     env = soccer_env.parallel_env(
-        scenario=scenario_with((HumanSpec(position=(0.0, 5.0), behaviour="test_teleport"),))
+        info_mode="full",
+        scenario=scenario_with((HumanSpec(position=(0.0, 5.0), behaviour="test_teleport"),)),
     )
     _, infos = env.reset(seed=0)
     n_bodies = len(infos["blue_0"]["truth"]["obstacles"])
@@ -132,7 +133,7 @@ def test_human_commands_move_teleport_and_deactivate(monkeypatch):
 
 
 def test_info_layout():
-    env = soccer_env.parallel_env(task="match")
+    env = soccer_env.parallel_env(info_mode="full", task="match")
     obs, infos = env.reset(seed=0)
     info = infos["red_0"]
     est, truth = info["estimate"], info["truth"]
@@ -155,7 +156,7 @@ def test_info_layout():
 def test_info_robot_publishes_the_perception_camera(preset):
     from soccer_env.perception import PerceptionConfig
 
-    env = soccer_env.parallel_env(perception=preset)
+    env = soccer_env.parallel_env(info_mode="full", perception=preset)
     _, infos = env.reset(seed=0)
     cam = infos[env.agents[0]]["robot"]["camera"]
     if preset is None:  # ground truth sees everything
@@ -170,7 +171,7 @@ def test_info_robot_publishes_the_perception_camera(preset):
 
 
 def test_fast_ground_truth_path_equals_perfect_perception():
-    env = soccer_env.parallel_env(task="match")
+    env = soccer_env.parallel_env(info_mode="full", task="match")
     env.reset(seed=2)
     rng = np.random.default_rng(0)
     for _ in range(5):
@@ -214,7 +215,7 @@ def reference_observation(p, target, team, time_left, k=6):
 
 
 def test_observation_matches_reference():
-    env = soccer_env.parallel_env(task="match")
+    env = soccer_env.parallel_env(info_mode="full", task="match")
     env.reset(seed=4)
     rng = np.random.default_rng(1)
     for _ in range(30):
@@ -229,9 +230,10 @@ def test_observation_matches_reference():
 
 def test_gotoball_straight_controller_succeeds_with_metrics():
     env = soccer_env.parallel_env(
+        info_mode="full",
         scenario=Scenario(
             name="open", robots=(RobotSpec(team="blue", pose=(-4, -1, 0.0)),), ball=(2.0, 1.0)
-        )
+        ),
     )
     _, infos = env.reset(seed=0)
     total, terms_sum, steps = 0.0, 0.0, 0
@@ -260,7 +262,7 @@ def test_truncation_reports_metrics_with_collision():
         ball=(-5.0, 0.0),
         time_limit=2.0,
     )
-    env = soccer_env.parallel_env(scenario=sc)
+    env = soccer_env.parallel_env(info_mode="full", scenario=sc)
     env.reset(seed=0)
     for _ in range(40):
         _, rew, term, trunc, infos = env.step({"blue_0": np.array([1, 0, 0, 0], np.float32)})
@@ -273,7 +275,7 @@ def test_truncation_reports_metrics_with_collision():
 
 
 def test_match_goal_terminates_and_scores():
-    env = soccer_env.parallel_env(task="match")
+    env = soccer_env.parallel_env(info_mode="full", task="match")
     env.reset(seed=0)
     env.world.place_ball(np.array([7.0, 0.3]))
     env.world.ball_body.velocity = (3.0, 0.0)
@@ -288,7 +290,7 @@ def test_match_goal_terminates_and_scores():
 
 
 def test_ball_out_is_dropped_back_in():
-    env = soccer_env.parallel_env(task="match")
+    env = soccer_env.parallel_env(info_mode="full", task="match")
     env.reset(seed=0)
     env.world.place_ball(np.array([0.0, 4.55]))
     env.world.ball_body.velocity = (0.0, 3.0)
@@ -299,7 +301,7 @@ def test_ball_out_is_dropped_back_in():
 
 def test_noise_and_behaviours_are_deterministic_under_the_seed():
     def run(seed):
-        env = soccer_env.parallel_env(scenario="crowded_ball", perception="high")
+        env = soccer_env.parallel_env(info_mode="full", scenario="crowded_ball", perception="high")
         traj, state = rollout(env, seed=seed, steps=80)
         return traj, state, env.percepts[0].obstacles.copy()
 
@@ -313,7 +315,7 @@ def test_noise_and_behaviours_are_deterministic_under_the_seed():
 def test_noisy_env_pickles():
     import pickle
 
-    env = soccer_env.parallel_env(scenario="crowded_ball", perception="default")
+    env = soccer_env.parallel_env(info_mode="full", scenario="crowded_ball", perception="default")
     env.reset(seed=1)
     clone = pickle.loads(pickle.dumps(env))
     a = {"blue_0": np.array([1.0, 0, 0.3, 0], np.float32)}
@@ -324,7 +326,7 @@ def test_noisy_env_pickles():
 
 
 def test_ball_out_can_end_the_episode():
-    env = soccer_env.parallel_env(task={"kind": "match", "ball_out": "end"})
+    env = soccer_env.parallel_env(info_mode="full", task={"kind": "match", "ball_out": "end"})
     env.reset(seed=0)
     env.world.place_ball(np.array([0.0, 4.55]))
     env.world.ball_body.velocity = (0.0, 3.0)
@@ -332,4 +334,4 @@ def test_ball_out_can_end_the_episode():
     assert all(term.values()) and env.agents == []
     assert "episode_metrics" in infos["blue_0"]
     with pytest.raises(ValueError, match=r"task\.ball_out must be one of"):
-        soccer_env.parallel_env(task={"ball_out": "bounce"})
+        soccer_env.parallel_env(info_mode="full", task={"ball_out": "bounce"})

@@ -10,10 +10,19 @@ import gymnasium
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
-from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, render_test
+from pettingzoo.test import (
+    api_test,
+    max_cycles_test,
+    parallel_api_test,
+    parallel_seed_test,
+    render_test,
+    seed_test,
+    state_test,
+)
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import soccer_env
+from soccer_env import soccer_v0
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 
@@ -84,3 +93,38 @@ def test_gym_env_pickles():
     env2 = pickle.loads(pickle.dumps(env))
     a = np.zeros(4, np.float32)
     np.testing.assert_allclose(env.step(a)[0], env2.step(a)[0], atol=1e-6)
+
+
+@pytest.mark.parametrize("info_mode", ["vector", "full"])
+def test_aec_seed(info_mode):
+    seed_test(
+        lambda: soccer_env.env(scenario="match_default", perception="default", info_mode=info_mode),
+        num_cycles=60,
+    )
+
+
+def test_parallel_seed_with_people_coming_and_going():
+    parallel_seed_test(
+        lambda: soccer_env.parallel_env(scenario="crowded_ball", perception="default"),
+        num_cycles=100,
+    )
+
+
+def test_state_and_state_space():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # e.g. PettingZoo's warning on infinite bounds
+        state_test(soccer_env.env(task="match"), soccer_env.parallel_env(task="match"))
+    env = soccer_env.parallel_env(scenario="crowded_ball")
+    env.reset(seed=0)
+    assert env.state_space.contains(env.state())
+
+
+def test_max_cycles():
+    max_cycles_test(soccer_v0)
+
+
+@pytest.mark.parametrize("scenario", ["match_default", "crowded_ball"])
+def test_parallel_api_in_vector_and_full_info(scenario):
+    for mode in ("vector", "full"):
+        env = soccer_env.parallel_env(scenario=scenario, perception="default", info_mode=mode)
+        parallel_api_test(env, num_cycles=100)

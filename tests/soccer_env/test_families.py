@@ -304,6 +304,7 @@ def test_every_family_runs_in_the_env(family):
             scenario=make_instance(family, "validation", i),
             perception="default",
             disable_env_checker=True,
+            info_mode="full",
         )
         obs, info = env.reset(seed=i)
         assert env.observation_space.contains(obs)

@@ -45,7 +45,7 @@ def run(env, seed: int, actions: dict[str, np.ndarray]):
 
 def test_ground_truth_sees_the_ball_at_reset() -> None:
     for seed in range(3):
-        env = soccer_env.parallel_env(scenario=behind(time_limit=0.5))
+        env = soccer_env.parallel_env(info_mode="full", scenario=behind(time_limit=0.5))
         _, metrics = run(env, seed, {"blue_0": TURN, "blue_1": STAND})
         assert set(metrics) == {"blue_0", "blue_1"}
         for m in metrics.values():
@@ -53,7 +53,7 @@ def test_ground_truth_sees_the_ball_at_reset() -> None:
 
 
 def test_first_sight_is_the_first_step_whose_percept_shows_the_ball() -> None:
-    env = soccer_env.parallel_env(scenario=behind(), perception=SEEN_NO_MISS)
+    env = soccer_env.parallel_env(info_mode="full", scenario=behind(), perception=SEEN_NO_MISS)
     steps, metrics = run(env, 0, {"blue_0": TURN, "blue_1": STAND})
     for _, percepts, infos in steps:
         for agent, info in infos.items():  # info publishes the percept's flag
@@ -67,7 +67,9 @@ def test_first_sight_is_the_first_step_whose_percept_shows_the_ball() -> None:
 
 
 def test_never_seen_is_none() -> None:
-    env = soccer_env.parallel_env(scenario=behind(time_limit=1.0), perception=SEEN_NO_MISS)
+    env = soccer_env.parallel_env(
+        info_mode="full", scenario=behind(time_limit=1.0), perception=SEEN_NO_MISS
+    )
     steps, metrics = run(env, 0, {"blue_0": STAND, "blue_1": STAND})
     assert len(steps) == 21  # reset + 1 s at 20 Hz
     assert not any(percepts[0].ball_visible for _, percepts, _ in steps)
@@ -80,9 +82,9 @@ def ball_known_runs(seed: int, base: dict):
     blue_0, so there are obstacles to compare)."""
     sc = behind(time_limit=5.0, humans=[{"position": [-2.5, 0.3]}])
     acts = {"blue_0": STAND, "blue_1": STAND}
-    off = run(soccer_env.parallel_env(scenario=sc, perception=base), seed, acts)
+    off = run(soccer_env.parallel_env(info_mode="full", scenario=sc, perception=base), seed, acts)
     known = {**base, "ball_known": True}
-    on = run(soccer_env.parallel_env(scenario=sc, perception=known), seed, acts)
+    on = run(soccer_env.parallel_env(info_mode="full", scenario=sc, perception=known), seed, acts)
     return off, on
 
 
@@ -135,11 +137,13 @@ def test_lower_bound_hand_computed() -> None:
         {"name": "lb", "robots": robots, "ball": [-1.0, 0.0], "time_limit": 0.2}
     )
     acts = {"blue_0": STAND, "blue_1": STAND}
-    _, m = run(soccer_env.parallel_env(scenario=sc), 0, acts)
+    _, m = run(soccer_env.parallel_env(info_mode="full", scenario=sc), 0, acts)
     # gap 3 - 0.3 (robot) - 0.11 (ball) = 2.59 m, minus reach 0.15 m, at 2 m/s
     assert m["blue_0"]["time_to_ball_lower_bound"] == pytest.approx(1.22)
     assert m["blue_1"]["time_to_ball_lower_bound"] == 0.0  # gap 0.09 m <= reach
-    _, slow = run(soccer_env.parallel_env(scenario=sc, robot={"vx_max": 1.0}), 0, acts)
+    _, slow = run(
+        soccer_env.parallel_env(info_mode="full", scenario=sc, robot={"vx_max": 1.0}), 0, acts
+    )
     assert slow["blue_0"]["time_to_ball_lower_bound"] == pytest.approx(2.44)
 
 
@@ -160,7 +164,7 @@ def test_lower_bound_is_below_straight_runs_time_to_ball() -> None:
             "ball_region": [-1.0, 5.0, -3.0, 3.0],
         }
     )
-    env = soccer_env.parallel_env(scenario=sc)
+    env = soccer_env.parallel_env(info_mode="full", scenario=sc)
     robot = env.config.robot
     for seed in range(6):
         _, infos = env.reset(seed=seed)

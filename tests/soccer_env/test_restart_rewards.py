@@ -22,7 +22,7 @@ def _zero(env) -> dict[str, np.ndarray]:
 def _until_event(task: dict, ball: tuple[float, float], velocity: tuple[float, float]):
     """Place the ball, roll it with every robot standing still, return the infos of the step on
     which it left the pitch (and the env)."""
-    env = soccer_env.parallel_env(task=task)
+    env = soccer_env.parallel_env(info_mode="full", task=task)
     env.reset(seed=0)
     env.step(_zero(env))  # robots at rest: only the ball moves below
     if task["kind"] == "gotoball":  # put the ball straight ahead of the robot's line to the wall

@@ -39,7 +39,7 @@ def test_all_named_scenarios_are_registered():
 @pytest.mark.parametrize("name", NAMED)
 def test_named_scenario_resets_and_runs_200_steps(name):
     task = "match" if name == "match_default" else "gotoball"
-    env = soccer_env.parallel_env(scenario=name, task=task)
+    env = soccer_env.parallel_env(info_mode="full", scenario=name, task=task)
     obs, _ = env.reset(seed=0)
     rng = np.random.default_rng(0)
     for _ in range(200):
@@ -59,7 +59,7 @@ def test_unknown_scenario_lists_available():
     for name in NAMED:
         assert name in msg
     with pytest.raises(ValueError, match="Available"):
-        gymnasium.make("soccer_env/GoToBall-v0", scenario="nope")
+        gymnasium.make("soccer_env/GoToBall-v0", info_mode="full", scenario="nope")
 
 
 def test_paper_fig10_geometry():
@@ -90,7 +90,7 @@ def test_toml_roundtrip_and_typo(tmp_path):
     sc = load_scenario(path)
     assert sc.robot_names() == ("blue_0",) and sc.humans[0].radius == 0.4
     register_scenario(dataclasses.replace(sc, name="test_mine_registered"), overwrite=True)
-    env = soccer_env.parallel_env(scenario="test_mine_registered")
+    env = soccer_env.parallel_env(info_mode="full", scenario="test_mine_registered")
     _, infos = env.reset(seed=0)
     assert infos["blue_0"]["truth"]["obstacles"].shape == (1, 3)
     with pytest.raises(ValueError, match="already registered"):
@@ -124,7 +124,7 @@ def test_unknown_behaviour_name_is_an_error():
         ),
     )
     with pytest.raises(ValueError, match="Did you mean 'idle'"):
-        soccer_env.parallel_env(scenario=sc)
+        soccer_env.parallel_env(info_mode="full", scenario=sc)
 
 
 def test_spawn_regions_do_not_overlap():
@@ -154,16 +154,16 @@ def test_random_generator_knobs():
 
 def test_gym_make_accepts_scenario_object_and_others():
     sc = get_scenario("match_default")
-    env = gymnasium.make("soccer_env/Match-v0", scenario=sc, agent="red_1")
+    env = gymnasium.make("soccer_env/Match-v0", info_mode="full", scenario=sc, agent="red_1")
     _obs, info = env.reset(seed=0)
     assert info["robot"]["team"] == "red"
     assert env.unwrapped.par.possible_agents == ["red_1"]
     with pytest.raises(ValueError, match="external robots"):
-        gymnasium.make("soccer_env/GoToBall-v0", agent="red_0")
+        gymnasium.make("soccer_env/GoToBall-v0", info_mode="full", agent="red_0")
 
 
 def test_gym_others_defaults_and_mapping():
-    env = gymnasium.make("soccer_env/Match-v0")
+    env = gymnasium.make("soccer_env/Match-v0", info_mode="full")
     robots = env.unwrapped.par.scenario.robots
     assert [r.behaviour for r in robots] == ["external", "idle", "ball_chaser", "ball_chaser"]
     env = gymnasium.make(
@@ -177,12 +177,14 @@ def test_gym_others_defaults_and_mapping():
     for _ in range(20):
         env.step(env.action_space.sample())
     with pytest.raises(ValueError, match="no behaviour for external robot 'red_1'"):
-        gymnasium.make("soccer_env/Match-v0", others={"blue_1": "idle", "red_0": "idle"})
+        gymnasium.make(
+            "soccer_env/Match-v0", info_mode="full", others={"blue_1": "idle", "red_0": "idle"}
+        )
 
 
 def test_random_scenario_runs_in_the_env_with_noise():
     sc = random_scenario(np.random.default_rng(4), count=5, speed=0.6, noise=0.5, flicker=0.5)
-    env = soccer_env.parallel_env(scenario=sc)
+    env = soccer_env.parallel_env(info_mode="full", scenario=sc)
     assert env.possible_agents == ["blue_0"]
     env.reset(seed=0)
     for _ in range(60):
@@ -211,7 +213,7 @@ def _one_robot(**robot):
 )
 def test_placements_off_the_pitch_are_rejected_when_the_env_is_built(scenario, entry):
     with pytest.raises(ValueError, match=rf"scenario 'edge_case': {entry}.*x in \[") as err:
-        soccer_env.parallel_env(scenario=scenario)
+        soccer_env.parallel_env(info_mode="full", scenario=scenario)
     assert "got x" in str(err.value)
 
 
@@ -225,11 +227,11 @@ def test_placements_on_the_lines_and_parked_humans_are_accepted():
         "ball": (-7.0, 4.5),
         "humans": [{"position": park, "radius": 0.3}, {"position": (0.0, 5.4), "active": False}],
     }
-    env = soccer_env.parallel_env(scenario=scenario)
+    env = soccer_env.parallel_env(info_mode="full", scenario=scenario)
     env.reset(seed=0)
     # A larger field moves the allowed range with it.
     wide = {**_one_robot(pose=(7.5, 0.0, 0.0))}
-    soccer_env.parallel_env(scenario=wide, field={"length": 16.0})
+    soccer_env.parallel_env(info_mode="full", scenario=wide, field={"length": 16.0})
 
 
 def test_crowded_region_raises_instead_of_overlapping():
@@ -238,13 +240,13 @@ def test_crowded_region_raises_instead_of_overlapping():
         "ball": (3.0, 0.0),
         "robots": [{"team": "blue", "region": (0.0, 0.2, 0.0, 0.2)} for _ in range(3)],
     }
-    env = soccer_env.parallel_env(scenario=crowded)
+    env = soccer_env.parallel_env(info_mode="full", scenario=crowded)
     with pytest.raises(ValueError, match=r"scenario 'too_crowded': no start for robot blue_1"):
         env.reset(seed=0)
 
 
 def test_every_named_scenario_samples_clear_starts():
     for name in available_scenarios():
-        env = soccer_env.parallel_env(scenario=name)
+        env = soccer_env.parallel_env(info_mode="full", scenario=name)
         for seed in range(50):
             env.reset(seed=seed)  # raises if some body found no clear spot

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from soccer_env.scenarios.families.layout import BALL_RADIUS, HALF_W, ROBOT_RADIUS, Layout
 from soccer_env.scenarios.families.static import BALL_CLEARANCE, add_static
@@ -33,7 +34,7 @@ def add_person(lay: Layout, kind: str) -> None:
     elif kind == "referee":
         x, y = lay.draw(label, r, lambda: lay.uniform(r), accept=_clear_of_ball(lay, r))
         n = int(rng.integers(2, 5))
-        route = [(round(x, 3), round(y, 3))]
+        route: list[tuple[float, ...]] = [(round(x, 3), round(y, 3))]
         route += [tuple(round(v, 3) for v in lay.uniform(0.4)) for _ in range(n - 1)]
         params = {
             "waypoints": [list(p) for p in route],
@@ -82,7 +83,7 @@ def add_sudden(lay: Layout, *, earliest: float = 0.5) -> dict[str, float]:
     """A body that appears 0.8-2.5 m in front of blue_0, 0-4.5 s after ``earliest`` (s), and
     stays 1.5-6 s."""
     rng = lay.rng
-    params = {
+    params: dict[str, Any] = {
         "target": "blue_0",
         "time": round(earliest + float(rng.uniform(0.0, 4.5)), 3),
         "distance": round(float(rng.uniform(0.8, 2.5)), 3),
