@@ -3,7 +3,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: eval test test-floors lint bench clean
+.PHONY: eval test test-floors test-public-api lint bench clean
 
 $(STAMP): pyproject.toml
 	python3 -m venv $(VENV)
@@ -13,10 +13,11 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q -e ".[all]"
 	touch $(STAMP)
 
-# The main job: the baseline, the scripted controllers and the committed RL models on the library
-# (6 scenes x 20 paired seeds) and on the generalisation benchmark's test split (8 families x 10
-# paired instances). test is for reporting only: tune on train, select on validation.
-CONTROLLERS := davg_lmpc,davg_nmpc,straight_chaser,potential_field,random,sb3:models/gotoball_ppo,sb3:models/gotoball_sac
+# The main job: the baseline, the scripted controllers, the committed RL models and the SAC model
+# under the cf-MPC safety shield on the library (6 scenes x 20 paired seeds) and on the
+# generalisation benchmark's test split (8 families x 10 paired instances). test is for reporting
+# only: tune on train, select on validation.
+CONTROLLERS := davg_lmpc,davg_nmpc,straight_chaser,potential_field,random,sb3:models/gotoball_ppo,sb3:models/gotoball_sac,shield:sb3:models/gotoball_sac
 
 eval: $(STAMP)
 	$(PY) -m scripts.evaluate --workers 2 --overwrite --suite library,generalisation --split test \
@@ -25,14 +26,25 @@ eval: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -q -n 2
 
+# The world, env and MPC tests with every private-API fast path switched off (pymunk's C
+# bindings in soccer_env.pymunk_fastpath, OSQP's compiled solver object in planners.mpc.qp_solver):
+# the public-API fallbacks, which tests/soccer_env/test_pymunk_fastpath.py and
+# tests/planners/test_mpc_fallbacks.py also compare bit for bit with the fast paths (~20 s).
+test-public-api: $(STAMP)
+	HUMANOID_SOCCER_PUBLIC_API=1 $(PY) -m pytest -q -n 2 tests/soccer_env/test_world.py \
+		tests/soccer_env/test_env.py tests/planners/test_mpc_api.py tests/planners/test_mpc_tracking.py
+
 # The core tests (tests/soccer_env, tests/planners) in a second venv with pyproject's floors pinned
 # (3-5.5 min here, so not in .ci/run yet).
 test-floors:
 	bash scripts/ci_floors.sh
 
+# Style and types; .ci/run runs it before the tests. mypy checks soccer_env, planners and agents
+# ([tool.mypy] in pyproject.toml).
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/mypy
 
 bench: $(STAMP)
 	$(PY) -m scripts.benchmark all
