@@ -21,7 +21,6 @@ Any other name is looked up in the env's scenario library (``soccer_env.scenario
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import os
 from typing import Any
@@ -112,15 +111,6 @@ def preset_scenarios(name: str, opponent: str = "interceptor", tier: str = "medi
     return [get_scenario(name)]
 
 
-def retier(scenario: Scenario, tier: str) -> Scenario:
-    """A copy with every scripted robot's skill tier set to ``tier``."""
-    robots = tuple(
-        r if r.external else dataclasses.replace(r, params={**r.params, "tier": tier})
-        for r in scenario.robots
-    )
-    return dataclasses.replace(scenario, robots=robots)
-
-
 class ScenarioMixture(gymnasium.Env):
     """A single-agent soccer env that draws its scenario per episode from a list.
 
@@ -166,7 +156,7 @@ class ScenarioMixture(gymnasium.Env):
         if i not in self._envs:
             sc = self.base_scenarios[i]
             if self._tier is not None:
-                sc = retier(sc, self._tier)
+                sc = sc.with_tier(self._tier)
             task: dict[str, Any] = {"task": dict(self.task)} if self.task else {}
             self._envs[i] = gymnasium.make(
                 self.env_id,

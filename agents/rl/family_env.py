@@ -80,9 +80,7 @@ class FamilyMixture(GoToBallFamiliesEnv):
     def _scenario(self, scenario: Any) -> Any:
         if self._tier is None:
             return scenario
-        from agents.rl.envs import retier
-
-        return retier(scenario, self._tier)
+        return scenario.with_tier(self._tier)
 
     def set_stage(self, tier: str | None = None, perception: Any = "keep") -> None:
         """Change the opponents' tier and/or the perception from the next episode on."""

@@ -28,7 +28,6 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices, VecEnvS
 
 import soccer_env
 from agents.rl.config import TrainConfig
-from agents.rl.envs import retier
 from soccer_env.env import SoccerParallelEnv
 from soccer_env.scenarios import HumanSpec, RobotSpec, Scenario, get_scenario
 
@@ -243,7 +242,7 @@ def make_shared_vec_env(cfg: TrainConfig, *, eval_env: bool = False) -> SharedPo
         if match:
             sc = match_scenario(cfg.n_agents, cfg.opponent, tier)
         else:
-            sc = retier(team_scenario(cfg.n_agents, cfg.opponent, tier), tier)
+            sc = team_scenario(cfg.n_agents, cfg.opponent, tier).with_tier(tier)
         task: dict[str, Any] = {"kind": "match" if match else "gotoball", **cfg.task_overrides()}
         return soccer_env.parallel_env(
             task=task,

@@ -189,6 +189,14 @@ class Scenario:
     def external_names(self) -> tuple[str, ...]:
         return tuple(n for n, r in zip(self.robot_names(), self.robots, strict=True) if r.external)
 
+    def with_tier(self, tier: str) -> Scenario:
+        """A copy with every scripted robot's skill ``tier`` param set (external robots kept)."""
+        robots = tuple(
+            r if r.external else dataclasses.replace(r, params={**r.params, "tier": tier})
+            for r in self.robots
+        )
+        return dataclasses.replace(self, robots=robots)
+
     def with_behaviours(self, behaviours: dict[str, tuple[str, dict[str, Any]]]) -> Scenario:
         """A copy with some robots' behaviours replaced: ``{name: (behaviour, params)}``."""
         robots = []

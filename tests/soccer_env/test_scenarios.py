@@ -250,3 +250,15 @@ def test_every_named_scenario_samples_clear_starts():
         env = soccer_env.parallel_env(info_mode="full", scenario=name)
         for seed in range(50):
             env.reset(seed=seed)  # raises if some body found no clear spot
+
+
+def test_with_tier_sets_every_scripted_robot_and_keeps_the_controlled_ones():
+    sc = get_scenario("opponent_crossing")
+    hard = sc.with_tier("hard")
+    for old, new in zip(sc.robots, hard.robots, strict=True):
+        if old.external:
+            assert new == old
+        else:
+            assert new.params == {**old.params, "tier": "hard"} and new.behaviour == old.behaviour
+    assert any(not r.external for r in sc.robots)
+    assert sc.robots == get_scenario("opponent_crossing").robots  # the original is untouched
