@@ -304,7 +304,7 @@ class SoccerParallelEnv(ParallelEnv):
         truncs = {a: truncated_all and not t for a, t in terms.items()}
         observations = self._observe_agents(live, idx)
         infos = self._infos(live, idx, terms_list)
-        set_costs(infos, live, idx, new_coll_l, state, bodies, active)  # info['cost']
+        set_costs(infos, live, idx, new_coll_l, self._metrics.last_clearance)  # info['cost']
         if self.info_mode == "full":
             for agent, i in zip(live, idx, strict=True):
                 if terms[agent] or truncated_all:

@@ -58,6 +58,8 @@ class EpisodeMetrics:
         self.prev_xy = state.robot_pose[:, :2].tolist()
         self.path_length = [0.0] * n
         self.min_clearance = clearances(state).tolist()
+        #: the last update's (or the reset's) edge-to-edge gap of each robot to the nearest body
+        self.last_clearance: list[float] = list(self.min_clearance)
         self.time_to_ball: list[float | None] = [None] * n
         self.goals = {"blue": 0, "red": 0}
         self.collisions = np.zeros((n, len(COLLISION_TYPES)), dtype=np.int64)
@@ -110,6 +112,7 @@ class EpisodeMetrics:
         path, clear, prev = self.path_length, self.min_clearance, self.prev_xy
         xy = state.robot_pose[:, :2].tolist()
         ball = []
+        gaps = self.last_clearance = [inf] * len(xy)  # this step's clearance per robot
         for i, ((x, y), (px, py), rr) in enumerate(zip(xy, prev, self._robot_radius, strict=True)):
             dx, dy = x - px, y - py
             path[i] += sqrt(dx * dx + dy * dy)
@@ -122,6 +125,7 @@ class EpisodeMetrics:
                         if g < nearest:
                             nearest = g
                 g = nearest - rr
+                gaps[i] = g
                 if g < clear[i]:
                     clear[i] = g
             dx, dy = x - bx, y - by

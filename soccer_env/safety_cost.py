@@ -25,20 +25,23 @@ from typing import Any
 
 import numpy as np
 
-from soccer_env.metrics import clearances
-from soccer_env.state import WorldState
-
 CLEARANCE_BAND = 0.10  # m, edge-to-edge gap below which the clearance term is > 0
 
 
 def step_costs(
-    new_collisions: Sequence[int], gaps: np.ndarray, band: float = CLEARANCE_BAND
+    new_collisions: Sequence[int], gaps: Sequence[float], band: float = CLEARANCE_BAND
 ) -> np.ndarray:
     """``cost_t`` per robot from its new collisions this step and its gap ``(n,)`` [m] (inf:
     no other body)."""
-    hit = np.asarray(new_collisions, dtype=float) > 0
-    near = np.clip(1.0 - np.asarray(gaps, dtype=float) / band, 0.0, 1.0)
-    return hit + near
+    return np.array(_costs(new_collisions, gaps, band))
+
+
+def _costs(new_collisions: Sequence[int], gaps: Sequence[float], band: float) -> list[float]:
+    # Scalar Python: a handful of robots, where numpy's per-call overhead would dominate.
+    return [
+        (1.0 if c > 0 else 0.0) + min(max(1.0 - float(g) / band, 0.0), 1.0)
+        for c, g in zip(new_collisions, gaps, strict=True)
+    ]
 
 
 def set_costs(
@@ -46,12 +49,11 @@ def set_costs(
     agents: Sequence[str],
     indices: Sequence[int],
     new_collisions: Sequence[int],
-    state: WorldState,
-    bodies: np.ndarray,
-    active: np.ndarray,
+    gaps: Sequence[float],
 ) -> None:
     """Write ``info[agent]["cost"]`` for the listed agents (robot ``indices[k]`` is
-    ``agents[k]``; ``new_collisions`` per robot, all robots)."""
-    cost = step_costs(new_collisions, clearances(state, bodies, active)).tolist()
+    ``agents[k]``; ``new_collisions`` and ``gaps`` per robot, all robots; ``gaps`` is
+    :func:`soccer_env.metrics.clearances` of the step, as the episode metrics computed it)."""
+    cost = _costs(new_collisions, gaps, CLEARANCE_BAND)
     for agent, i in zip(agents, indices, strict=True):
         infos[agent]["cost"] = cost[i]
