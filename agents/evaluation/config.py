@@ -220,7 +220,7 @@ class EvalConfig:
             object.__setattr__(self, "instances", _episodes(self.instances, "instances"))
         check_seed(self.base_seed)
         check_workers(self.workers)
-        check_time_limit(self.time_limit)
+        object.__setattr__(self, "time_limit", check_time_limit(self.time_limit))
         check_split(self.split)
         check_perception(self.perception, bool(self.ball_known))
         if self.backend not in BACKENDS:

@@ -15,7 +15,6 @@ from typing import Any
 from agents.evaluation.backends import run_tasks
 from agents.evaluation.checks import (
     check_controllers,
-    check_time_limit,
     record_matcher,
     safe_name,
 )
@@ -102,7 +101,7 @@ def evaluate(config: EvalConfig) -> EvaluationResult:
     settings = RunSettings(
         base_seed=config.base_seed,
         perception=config.perception,
-        time_limit=check_time_limit(config.time_limit),
+        time_limit=config.time_limit,  # checked (and made a float) by EvalConfig
         env_kwargs=tuple(sorted(config.env_kwargs.items())),
         imports=config.imports,
         split=config.split,
