@@ -12,6 +12,8 @@ Frames and units: world frame, origin at the centre spot, x along the field towa
 from __future__ import annotations
 
 from dataclasses import dataclass
+from dataclasses import field as dc_field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -41,6 +43,28 @@ class FieldGeometry:
         return -self.opponent_goal(team)
 
 
+class BodyRows(NamedTuple):
+    """Every body of one snapshot as rows (robots first, then humans: the rows of
+    :meth:`WorldState.bodies`), and per robot the rows of the other active bodies. The world
+    builds it with the snapshot; read-only, shared by perception, task and info."""
+
+    xyr: np.ndarray  # (n_b, 3) x, y, r (inactive humans included, so row indices are stable)
+    velocity: np.ndarray  # (n_b, 2) world-frame vx, vy (0 for an inactive human)
+    active: np.ndarray  # (n_b,) bool: on the pitch
+    others: list[np.ndarray]  # per robot, the rows of every other active body
+    gather: np.ndarray | None  # ``np.array(others)`` when every body is active, else None
+
+
+def other_rows(active: np.ndarray, n_robots: int) -> list[np.ndarray]:
+    """Per robot, the row indices of every other active body."""
+    out = []
+    for i in range(n_robots):
+        mask = active.copy()
+        mask[i] = False
+        out.append(np.flatnonzero(mask))
+    return out
+
+
 @dataclass(frozen=True, slots=True)
 class WorldState:
     """Ground truth at one control step. Arrays are read-only views; do not mutate them.
@@ -61,6 +85,8 @@ class WorldState:
     ball_position: np.ndarray  # (2,)
     ball_velocity: np.ndarray  # (2,)
     field: FieldGeometry
+    # The body rows as the world computed them with this snapshot (None: built on demand).
+    rows: BodyRows | None = dc_field(default=None, compare=False, repr=False)
 
     @property
     def n_robots(self) -> int:
@@ -83,6 +109,16 @@ class WorldState:
 
     def body_active(self) -> np.ndarray:
         return np.concatenate([np.ones(self.n_robots, dtype=bool), self.human_active.astype(bool)])
+
+    def body_rows(self) -> BodyRows:
+        """:meth:`bodies`, :meth:`body_velocities` and :meth:`body_active` with the rows each
+        robot has around it (shared arrays: do not mutate them)."""
+        if self.rows is not None:
+            return self.rows
+        active = self.body_active()
+        others = other_rows(active, self.n_robots)
+        gather = np.array(others, dtype=np.intp) if active.all() else None
+        return BodyRows(self.bodies(), self.body_velocities(), active, others, gather)
 
 
 @dataclass(slots=True)

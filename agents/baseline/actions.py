@@ -8,14 +8,14 @@ from typing import Any
 
 import numpy as np
 
-from soccer_env.actions import command_to_action
 from soccer_env.config import RobotConfig
+from soccer_env.envs.actions import command_to_action
 
 _LIMIT_KEYS = ("vx_min", "vx_max", "vy_max", "omega_max", "ax_max", "ay_max", "alpha_max")
 
 
 class ActionMapper:
-    """Maps commands to actions with :func:`soccer_env.actions.command_to_action`.
+    """Maps commands to actions with :func:`soccer_env.envs.actions.command_to_action`.
 
     Built once per episode from ``info["robot"]`` (a :class:`RobotConfig` carrying the published
     limits), so the per-tick cost is one small array operation.

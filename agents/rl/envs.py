@@ -39,14 +39,14 @@ from stable_baselines3.common.vec_env import (
 
 import soccer_env  # noqa: F401  (registers the Gymnasium ids)
 from agents.rl.config import TrainConfig
-from soccer_env import observation as obs_layout
 from soccer_env.config import make_config
+from soccer_env.envs import observation as obs_layout
 from soccer_env.scenarios import HumanSpec, RobotSpec, Scenario, get_scenario
 
 #: version of the signature format below (bump when its fields change)
 SIGNATURE_VERSION = 1
 #: entries of the observation vector before / after the K body slots, as documented in
-#: ``soccer_env/observation.py`` (the env's observation version is the gym id's ``-v0``)
+#: ``soccer_env/envs/observation.py`` (the env's observation version is the gym id's ``-v0``)
 HEAD_FIELDS = (
     "pose_x", "pose_y", "cos_heading", "sin_heading", "vx_body", "vy_body", "omega",
     "ball_dx", "ball_dy", "ball_visible", "ball_age",

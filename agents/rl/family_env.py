@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from soccer_env.family_env import GoToBallFamiliesEnv
+from soccer_env.envs.family_env import GoToBallFamiliesEnv
 from soccer_env.scenarios.families import family_names, get_family
 
 PREFIX = "generalisation"

@@ -28,7 +28,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices, VecEnvS
 
 import soccer_env
 from agents.rl.config import TrainConfig
-from soccer_env.env import SoccerParallelEnv
+from soccer_env.envs.parallel import SoccerParallelEnv
 from soccer_env.scenarios import HumanSpec, RobotSpec, Scenario, get_scenario
 
 

@@ -28,8 +28,8 @@ from agents.shield.backup import WALL_RADIUS, braking, min_clearance, wall_circl
 from agents.shield.config import ShieldConfig
 from agents.shield.filter_qp import FilterQP, reachable_bounds
 from planners.mpc import MPCConfig
-from soccer_env.actions import action_to_command
-from soccer_env.robot import MotionLimits, limit_acceleration
+from soccer_env.envs.actions import action_to_command
+from soccer_env.sim.robot import MotionLimits, limit_acceleration
 
 __all__ = ["SafetyShield", "ShieldStats"]
 

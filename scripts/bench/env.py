@@ -9,6 +9,7 @@ shared, noisy machine.
 from __future__ import annotations
 
 import argparse
+import operator
 import statistics
 import time
 from collections.abc import Callable
@@ -140,9 +141,9 @@ def run(args: argparse.Namespace) -> dict[str, float]:
 # one the object has is timed: the batched builders, else the per-agent ones of older versions).
 _STAGES = {
     "physics": ("world", ("step",)),
-    "snapshot": ("world", ("snapshot",)),
+    "snapshot": ("world", ("state",)),
     "perception": ("_perception", ("perceive",)),
-    "metrics": ("_metrics", ("update",)),
+    "metrics": ("_task.metrics", ("update",)),
     "observations": ("", ("_observe_agents", "_observe")),
     "infos": ("", ("_infos", "_info")),
 }
@@ -158,7 +159,7 @@ def breakdown(env: Any, steps: int, seed: int) -> tuple[dict[str, float], float]
     spent = dict.fromkeys(_STAGES, 0.0)
     wrapped = []
     for label, (path, methods) in _STAGES.items():
-        obj = getattr(env, path) if path else env
+        obj = operator.attrgetter(path)(env) if path else env
         method = next((m for m in methods if hasattr(obj, m)), None)
         if obj is None or method is None:
             continue

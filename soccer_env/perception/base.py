@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -27,33 +27,35 @@ class Perception(Protocol):
 
 
 class PerfectPerception:
-    """Ground truth, everything visible: the debugging setting."""
+    """Ground truth, everything visible: the debugging setting and the fast path the throughput
+    benchmark runs. Built from the snapshot's :class:`~soccer_env.state.BodyRows`; each percept
+    gets its own rows of per-step copies (no memory shared between percepts)."""
 
     camera = (2.0 * math.pi, math.inf)
 
     def reset(self, state: WorldState, rng: np.random.Generator) -> None:
-        self._n = state.n_robots
+        pass  # stateless
 
     def perceive(self, state: WorldState) -> list[Percept]:
-        bodies = state.bodies()
-        vel = state.body_velocities()
-        active = state.body_active()
-        out = []
-        for i in range(state.n_robots):
-            mask = active.copy()
-            mask[i] = False
-            ids = np.flatnonzero(mask)
-            out.append(
-                Percept(
-                    pose=state.robot_pose[i].copy(),
-                    velocity=state.robot_velocity[i].copy(),
-                    ball=state.ball_position.copy(),
-                    ball_visible=True,
-                    ball_age=0.0,
-                    obstacles=bodies[ids].copy(),
-                    obstacle_velocity=vel[ids].copy(),
-                    obstacle_ids=ids,
-                    obstacle_age=np.zeros(ids.shape[0]),
-                )
-            )
-        return out
+        rows = state.body_rows()
+        others, gather = rows.others, rows.gather
+        n = len(others)
+        pose, vel = state.robot_pose.copy(), state.robot_velocity.copy()
+        ball = np.empty((n, 2))
+        ball[:] = state.ball_position  # one row per percept
+        obst: Any
+        ovel: Any
+        ids: Any
+        ages: Any
+        if gather is not None:  # every robot's rows in one gather (all bodies active)
+            obst, ovel, ids = rows.xyr[gather], rows.velocity[gather], gather.copy()
+            ages = np.zeros(gather.shape)
+        else:
+            obst = [rows.xyr[o] for o in others]
+            ovel = [rows.velocity[o] for o in others]
+            ids = [o.copy() for o in others]
+            ages = [np.zeros(len(o)) for o in others]
+        return [
+            Percept(pose[i], vel[i], ball[i], True, 0.0, obst[i], ovel[i], ids[i], ages[i])
+            for i in range(n)
+        ]

@@ -16,15 +16,10 @@ from soccer_env.validation import closest_hint
 # Fields that are probabilities (checked against [0, 1]); every other numeric field must be >= 0.
 _PROBABILITIES = ("p_miss", "p_miss_ball", "p_flicker_off", "p_flicker_on")
 _FLAGS = ("occlusion", "ball_known")  # bool fields
-# Upper bounds on the knobs whose memory or per-step work grows with their value:
-# - latency_steps: the pose model keeps that many past estimates per robot (10**6 steps were
-#   ~560 MB per env); 100 steps are 5 s at the default 20 Hz control, far beyond a humanoid's
-#   localisation delay (~0.1 s), so a larger value is a typo rather than an experiment.
-# - ghost_rate: false positives are pre-drawn per block of control steps, their number grows with
-#   the rate, and the Poisson table is cut at 1000 per step; 100 per second and robot is 250x the
-#   default (5 ghosts per step at 20 Hz, well inside the table; the stress tests use 40).
-MAX_LATENCY_STEPS = 100
-MAX_GHOST_RATE = 100.0  # 1/s
+# Bounds on the knobs whose memory grows with their value, far beyond any plausible setting
+# (docs/performance.md has the sizes).
+MAX_LATENCY_STEPS = 100  # past pose estimates kept per robot: 5 s at 20 Hz
+MAX_GHOST_RATE = 100.0  # 1/s per robot: 250x the default, inside the pre-drawn Poisson table
 
 
 @dataclass(frozen=True)

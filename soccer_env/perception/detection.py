@@ -245,12 +245,13 @@ class DetectionModel:
             # up to the tabulated tail); placements (bearing, range) pre-drawn for every ghost.
             counts = np.searchsorted(self._ghost_cdf, rng.random((B, n_r)), side="right")
             per_step = counts.sum(axis=1)
+            # Arrays, and the same values as Python lists for the scalar _ghosts.
             self._ghost_counts = counts
-            self._ghost_counts_l = counts.tolist()
+            self._ghost_counts_list = counts.tolist()
             self._ghost_steps = per_step.tolist()
             self._ghost_start = np.concatenate(([0], np.cumsum(per_step))).tolist()
             self._ghost_u = rng.random((int(per_step.sum()), 2))
-            self._ghost_u_l = self._ghost_u.tolist()
+            self._ghost_u_list = self._ghost_u.tolist()
         else:
             self._ghost_steps = [0] * B
         self._k = 0
@@ -369,9 +370,9 @@ class DetectionModel:
 
         Scalar Python (a step has a ghost or two): ``math.cos``/``math.sin`` return what
         ``np.cos``/``np.sin`` do, the rest is the same arithmetic in the same order."""
-        counts = self._ghost_counts_l[k]
+        counts = self._ghost_counts_list[k]
         j = self._ghost_start[k]
-        u = self._ghost_u_l
+        u = self._ghost_u_list
         half_fov, span = self._half_fov, max(0.0, self._ghost_range - _GHOST_MIN_RANGE)
         radius = self.config.ghost_radius
         cos, sin = math.cos, math.sin

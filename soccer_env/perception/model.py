@@ -174,8 +174,7 @@ class NoisyPerception:
         self._last = None  # Detections are built on demand (a diagnostic)
         self._stepped = True
         # Gather every robot's reported cells of the detection grid at once (flat indices,
-        # row-major: robot by robot), then hand out contiguous slices: per-robot fancy indexing
-        # would cost more than the whole detection model.
+        # row-major: robot by robot), then hand out contiguous slices (one gather, not n_r).
         report = grid.report
         cells = report.reshape(-1).nonzero()[0]
         m = cells.shape[0]

@@ -22,9 +22,8 @@ from soccer_env.validation import check_params, is_real
 
 EXTERNAL = "external"
 TEAMS = ("blue", "red")
-# Body counts: the perception model draws its randomness for blocks of 128 control steps over every
-# (observer robot, body) pair, so memory grows with robots x (robots + humans). Two full teams of
-# 11 and 64 humans keep that under ~8 MB per env.
+# Perception memory grows with robots x (robots + humans): two full teams and 64 humans keep it
+# small (docs/performance.md).
 MAX_ROBOTS, MAX_HUMANS = 22, 64
 
 

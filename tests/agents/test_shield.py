@@ -19,7 +19,7 @@ from agents.shield.backup import tangent_points
 from agents.shield.filter_qp import FilterQP, reachable_bounds
 from planners.models import jacobian_entries, rollout
 from planners.mpc import MPCConfig, MPCStatus
-from soccer_env.safety_cost import step_costs
+from soccer_env.envs.safety_cost import step_costs
 from soccer_env.scenarios import scenario_from_dict
 
 

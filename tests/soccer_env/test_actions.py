@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import soccer_env
-from soccer_env.actions import action_to_command, command_to_action, stacked_commands
 from soccer_env.config import RobotConfig
+from soccer_env.envs.actions import action_to_command, command_to_action, stacked_commands
 
 CFG = RobotConfig()
 

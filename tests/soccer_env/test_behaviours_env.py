@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 import soccer_env
-from soccer_env.actions import command_to_action
 from soccer_env.behaviours.skill import turn_and_run
 from soccer_env.config import RobotConfig
+from soccer_env.envs.actions import command_to_action
 from soccer_env.scenarios import RobotSpec, scenario_from_dict
 
 

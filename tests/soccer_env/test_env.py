@@ -2,15 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
 import soccer_env
-from soccer_env.actions import command_to_action
 from soccer_env.behaviours import HUMAN_BEHAVIOURS, ROBOT_BEHAVIOURS, HumanCommand
-from soccer_env.observation import observation_size
+from soccer_env.envs.actions import command_to_action
+from soccer_env.envs.observation import observation_size
 from soccer_env.perception import PerfectPerception
 from soccer_env.scenarios import HumanSpec, RobotSpec, Scenario
 
@@ -170,26 +171,51 @@ def test_info_robot_publishes_the_perception_camera(preset):
     assert infos[env.agents[0]]["robot"]["camera"]["fov"] > 0
 
 
-def test_fast_ground_truth_path_equals_perfect_perception():
-    env = soccer_env.parallel_env(info_mode="full", task="match")
+def literal_perfect_percepts(state):
+    """The ground-truth percepts written plainly from the state's own fields (the oracle)."""
+    bodies, vel, active = state.bodies(), state.body_velocities(), state.body_active()
+    out = []
+    for i in range(state.n_robots):
+        mask = active.copy()
+        mask[i] = False
+        ids = np.flatnonzero(mask)
+        out.append(
+            dict(
+                pose=state.robot_pose[i],
+                velocity=state.robot_velocity[i],
+                ball=state.ball_position,
+                obstacles=bodies[ids],
+                obstacle_velocity=vel[ids],
+                obstacle_ids=ids,
+                obstacle_age=np.zeros(len(ids)),
+            )
+        )
+    return out
+
+
+@pytest.mark.parametrize("scenario", ["match_default", "sudden_obstacle"])
+def test_perfect_perception_equals_the_literal_oracle(scenario):
+    env = soccer_env.parallel_env(info_mode="full", scenario=scenario)
     env.reset(seed=2)
     rng = np.random.default_rng(0)
-    for _ in range(5):
+    perception = PerfectPerception()
+    inactive_seen = False
+    for _ in range(40):
+        if not env.agents:
+            break
         env.step({a: rng.uniform(-1, 1, 4).astype(np.float32) for a in env.agents})
-    reference = PerfectPerception()
-    reference.reset(env.world_state, np.random.default_rng(0))
-    for fast, ref in zip(env.percepts, reference.perceive(env.world_state), strict=True):
-        for field in (
-            "pose",
-            "velocity",
-            "ball",
-            "obstacles",
-            "obstacle_velocity",
-            "obstacle_ids",
-            "obstacle_age",
-        ):
-            np.testing.assert_array_equal(getattr(fast, field), getattr(ref, field))
-        assert fast.ball_visible == ref.ball_visible and fast.ball_age == ref.ball_age
+        state = env.world_state
+        inactive_seen |= not state.human_active.all()
+        # the env's percepts, and the state without the world's body rows (built on demand)
+        bare = dataclasses.replace(state, rows=None)
+        for percepts in (env.percepts, perception.perceive(bare)):
+            for got, want in zip(percepts, literal_perfect_percepts(state), strict=True):
+                for field, value in want.items():
+                    np.testing.assert_array_equal(getattr(got, field), value)
+                assert got.ball_visible and got.ball_age == 0.0
+        rows = state.body_rows()
+        assert not any(np.shares_memory(p.obstacles, rows.xyr) for p in env.percepts)
+    assert inactive_seen or scenario == "match_default"
 
 
 def reference_observation(p, target, team, time_left, k=6):
@@ -224,7 +250,7 @@ def test_observation_matches_reference():
         i = env.robot_names.index(a)
         p = env.percepts[i]
         team = 1.0 if a.startswith("blue") else -1.0
-        ref = reference_observation(p, env._goals[i], team, 1 - 30 / env.max_steps)
+        ref = reference_observation(p, env._task.targets[i], team, 1 - 30 / env.max_steps)
         np.testing.assert_allclose(obs[a], ref, atol=1e-5)
 
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import soccer_env
-from soccer_env.actions import command_to_action
 from soccer_env.config import RobotConfig
+from soccer_env.envs.actions import command_to_action
 from soccer_env.scenarios import scenario_from_dict
 
 TURN = np.array([0.0, 0.0, 1.0, 0.0], np.float32)  # turn on the spot at omega_max

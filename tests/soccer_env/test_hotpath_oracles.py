@@ -8,9 +8,9 @@ from dataclasses import replace
 import numpy as np
 
 import soccer_env
-from soccer_env.metrics import clearances
 from soccer_env.perception import NoisyPerception, PerceptionConfig
 from soccer_env.perception.detection import _GHOST_MIN_RANGE
+from soccer_env.tasks.metrics import clearances
 
 
 def test_metrics_update_equals_numpy_reference() -> None:
@@ -21,7 +21,7 @@ def test_metrics_update_equals_numpy_reference() -> None:
     ref_clear = clearances(state)
     ref_path = np.zeros(state.n_robots)
     prev = state.robot_pose[:, :2].copy()
-    m = env._metrics
+    m = env._task.metrics
     for _ in range(150):
         if not env.agents:
             break
@@ -36,7 +36,7 @@ def test_metrics_update_equals_numpy_reference() -> None:
         ref_gap = np.sqrt(b[:, 0] * b[:, 0] + b[:, 1] * b[:, 1]) - state.robot_radius - 0.11
         np.testing.assert_array_equal(m.path_length, ref_path)
         np.testing.assert_array_equal(m.min_clearance, ref_clear)
-        np.testing.assert_array_equal(env._prev_gap, ref_gap)
+        np.testing.assert_array_equal(env._task.ball_gap, ref_gap)
     assert ref_path.min() > 0.0  # the robots moved: the comparison saw real values
 
 

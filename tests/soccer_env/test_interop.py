@@ -13,7 +13,7 @@ import pytest
 
 import agents
 import soccer_env
-from soccer_env.info_vector import metric_keys
+from soccer_env.envs.info_vector import metric_keys
 
 # crowded_ball: two handlers step on and off the pitch, so the perceived and the true bodies change.
 CROWD = {"scenario": "crowded_ball", "perception": "default"}

@@ -8,16 +8,16 @@ import sys
 
 import pymunk
 
-from soccer_env import pymunk_fastpath
+from soccer_env.sim import pymunk_fastpath
 
 # A world with robot-robot, robot-human and ball contacts, stepped through the accessors and the
-# stepper of soccer_env.pymunk_fastpath; prints the mode and a digest of every body's state.
+# stepper of soccer_env.sim.pymunk_fastpath; prints the mode and a digest of every body's state.
 _SCRIPT = """
 import hashlib
 import numpy as np
-from soccer_env import pymunk_fastpath
+from soccer_env.sim import pymunk_fastpath
 from soccer_env.config import FieldConfig, PhysicsConfig, RobotConfig
-from soccer_env.world import World
+from soccer_env.sim.world import World
 
 names = ("blue_0", "blue_1", "red_0")
 w = World(FieldConfig(), RobotConfig(), PhysicsConfig(), names, ("blue", "blue", "red"),

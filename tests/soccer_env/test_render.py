@@ -114,8 +114,8 @@ def test_human_mode_opens_and_closes_its_display():
 
 
 def test_render_fps_follows_the_control_rate():
-    from soccer_env.env import SoccerParallelEnv
-    from soccer_env.gym_envs import SoccerGymEnv
+    from soccer_env.envs.gym_envs import SoccerGymEnv
+    from soccer_env.envs.parallel import SoccerParallelEnv
 
     env = gymnasium.make("soccer_env/GoToBall-v0", physics={"control_hz": 25.0})
     assert env.unwrapped.metadata["render_fps"] == 25

@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from soccer_env.config import FieldConfig, PhysicsConfig, RobotConfig
-from soccer_env.robot import (
+from soccer_env.sim.robot import (
     KinematicRobots,
     MotionLimits,
     body_to_world,
@@ -17,7 +17,7 @@ from soccer_env.robot import (
     limit_acceleration,
     world_to_body,
 )
-from soccer_env.world import World
+from soccer_env.sim.world import World
 
 LIMITS = MotionLimits.from_config(RobotConfig())
 finite = st.floats(-10.0, 10.0, allow_nan=False)

@@ -8,8 +8,8 @@ import pickle
 import numpy as np
 
 from soccer_env.config import FieldConfig, PhysicsConfig, RobotConfig
-from soccer_env.metrics import clearances
-from soccer_env.world import World
+from soccer_env.sim.world import World
+from soccer_env.tasks.metrics import clearances
 
 
 def make_world(robots, humans=(), radius=0.3, ball=(5.0, 3.0)):

@@ -22,7 +22,7 @@ from soccer_env.scenarios import Scenario
 from soccer_env.scenarios.families import SPLITS, family_names, get_family, make_instance
 
 if TYPE_CHECKING:
-    from soccer_env.gym_envs import GoToBallEnv
+    from soccer_env.envs.gym_envs import GoToBallEnv
 
 TRAIN_POOL = 2**31 - 1
 EVAL_POOL = 50  # instances per family drawn from on validation / test by default
@@ -81,7 +81,7 @@ class GoToBallFamiliesEnv(gymnasium.Env):
         return scenario
 
     def _make(self, scenario: Scenario) -> GoToBallEnv:
-        from soccer_env.gym_envs import GoToBallEnv
+        from soccer_env.envs.gym_envs import GoToBallEnv
 
         return GoToBallEnv(
             render_mode=self.render_mode, scenario=self._scenario(scenario), **self.env_kwargs

@@ -6,7 +6,7 @@ Gymnasium's vector envs, SB3, SuperSuit, TorchRL's specs and Tianshou's buffers 
 Per-body arrays are padded to a fixed number of rows with a boolean mask; a missing value is 0.0
 with a flag that says so (never ``None`` and never NaN: PettingZoo's seed tests compare infos with
 ``allclose``, for which NaN != NaN, and Tianshou refuses NaN in its buffers). The structured,
-variable-length view a planner reads is ``info_mode="full"`` (:mod:`soccer_env.info`).
+variable-length view a planner reads is ``info_mode="full"`` (:mod:`soccer_env.envs.info_full`).
 
 ==================================== ===================== =======================================
 key                                  shape / dtype         meaning
@@ -34,9 +34,9 @@ key                                  shape / dtype         meaning
 ==================================== ===================== =======================================
 
 ``N`` is the scenario's robots plus humans; ``M`` is ``info_max_obstacles`` (default ``N - 1 +
-4``, room for a few false positives). ``metrics_*`` are :meth:`EpisodeMetrics.flat`: present on
-every step, so the last info holds the episode's metrics however it ended (a wrapper's
-``TimeLimit`` too).
+4``, room for a few false positives). ``metrics_*`` are
+:meth:`soccer_env.tasks.metrics.EpisodeMetrics.flat`: present on every step, so the last info
+holds the episode's metrics however it ended (a wrapper's ``TimeLimit`` too).
 """
 
 from __future__ import annotations
@@ -45,9 +45,9 @@ from typing import Any
 
 import numpy as np
 
-from soccer_env.collisions import COLLISION_TYPES
-from soccer_env.metrics import EpisodeMetrics
-from soccer_env.state import Percept, WorldState
+from soccer_env.sim.collisions import COLLISION_TYPES
+from soccer_env.state import Percept
+from soccer_env.tasks.base import StepContext, Task
 
 GHOST_SLOTS = 4  # rows beyond the real bodies for false positives (default perception: ~0.02/step)
 
@@ -147,26 +147,16 @@ class VectorInfo:
         }
 
     def build(
-        self,
-        agents: list[str],
-        indices: list[int],
-        percepts: list[Percept],
-        state: WorldState,
-        bodies: np.ndarray,
-        bvel: np.ndarray,
-        active: np.ndarray,
-        goals: list[np.ndarray] | None,
-        reward_terms: list[dict[str, float]],
-        metrics: EpisodeMetrics,
-        success: list[bool],
+        self, ctx: StepContext, reward_terms: list[dict[str, float]], task: Task
     ) -> dict[str, dict[str, Any]]:
-        """``info[agent]`` for each listed agent; every call returns new arrays.
-
-        ``goals``: per robot the fixed target (match), or None for the estimated ball;
-        ``success``: per robot, as ``episode_metrics["success"]`` would say now."""
+        """``info[agent]`` for each live agent of the step; every call returns new arrays.
+        ``task`` gives the targets (None: the estimated ball) and the metrics so far."""
+        state, percepts, goals = ctx.state, ctx.percepts, task.targets
+        rows = state.body_rows()
+        bodies, bvel, active = rows.xyr, rows.velocity, rows.active
         time = float(state.time)
         out = {}
-        for agent, i, terms in zip(agents, indices, reward_terms, strict=True):
+        for agent, i, terms in zip(ctx.agents, ctx.robots, reward_terms, strict=True):
             p = percepts[i]
             info = self._estimate(p)
             others = self._others[i]
@@ -192,6 +182,6 @@ class VectorInfo:
             info["cost"] = 0.0
             for name in self.reward_terms:
                 info[f"reward_{name}"] = float(terms[name])
-            info.update(metrics.flat(i, success[i]))
+            info.update(task.flat_metrics(i))
             out[agent] = info
         return out

@@ -1,5 +1,5 @@
-"""The datasheet of :class:`soccer_env.env.SoccerParallelEnv` (Gymnasium's template), kept apart
-from the control loop; it is the class's docstring."""
+"""The datasheet of :class:`soccer_env.envs.parallel.SoccerParallelEnv` (Gymnasium's template),
+kept apart from the control loop; it is the class's docstring."""
 
 DATASHEET = """## Description
 
@@ -19,7 +19,7 @@ observations and ``info`` are built from percepts.
 sideways, ``a[2] * omega_max`` (2 rad/s) turning, kick when ``a[3] > 0`` (if the ball is
 within 0.15 m in front, within 0.8 rad of the heading). Finite values outside [-1, 1] are
 clipped; NaN/inf, a wrong shape, or an unknown/missing agent key raise ``ValueError``. Use
-``soccer_env.actions.action_to_command`` / ``command_to_action`` to convert.
+``soccer_env.envs.actions.action_to_command`` / ``command_to_action`` to convert.
 
 ## Observation Space
 
@@ -55,7 +55,7 @@ env, and both keep the perceived estimate and the ground truth apart:
   ``cost``, ``reward_<term>``, and the episode's metrics so far as ``metrics_*`` on every
   step. No ``None``, no NaN, no strings: a missing value is 0.0 with a boolean flag
   (``est_ball_known``, ``target_known``, ``metrics_reached_ball``, ...). The table is in
-  :mod:`soccer_env.info_vector`.
+  :mod:`soccer_env.envs.info_vector`.
 * ``"full"``: the structured, variable-length view a planner reads (the controllers in
   ``agents`` and the evaluation build their env with it): ``"estimate"`` (the percept's own
   arrays, no copy: pose (3,), velocity (3,) world frame, ball (2,) or None if never seen,
@@ -72,7 +72,7 @@ the true gap is within ``reach_distance``, None if never), ``time_to_first_sight
 the robot's own percept first shows the ball visible, checked at reset and after every step;
 None if never; 0 with ground truth), ``time_to_ball_lower_bound`` (s: the start gap minus
 ``reach_distance``, at least 0, over ``vx_max``), ``success``, ``path_length``,
-``min_clearance``, ``goals``, ``goals_conceded`` (see :mod:`soccer_env.metrics`). Perception
+``min_clearance``, ``goals``, ``goals_conceded`` (see :mod:`soccer_env.tasks.metrics`). Perception
 option ``ball_known=True`` (e.g. ``{"preset": "default", "ball_known": True}``) gives every
 robot the ball every step, visible at its true position plus ``detection_noise``, as a
 shared team ball model would: navigation without search.
@@ -104,7 +104,7 @@ names a task kind.
 Termination: ``gotoball`` - the agent's robot edge is within ``reach_distance`` (0.15 m) of the
 ball edge (that agent only); ``match`` - a goal (all agents, if ``end_on_goal``). Truncation:
 the time limit: ``max_cycles`` control steps if given, else a ``time_limit`` the caller gave
-in ``task``, else the scenario's, else 30 s (:mod:`soccer_env.env_args`). A ball fully over a
+in ``task``, else the scenario's, else 30 s (:mod:`soccer_env.envs.env_args`). A ball fully over a
 touch or goal line outside the goal mouth (in ``gotoball`` also inside it) is dropped back in
 0.3 m inside the nearest point, or ends the episode (terminated, all agents) if
 ``task.ball_out="end"``.

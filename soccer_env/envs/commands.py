@@ -1,7 +1,7 @@
 """Per-step commands of the scripted actors (robot behaviours and humans), sanitised for the world.
 
 A scripted behaviour must not crash the control loop: non-finite command entries become zero.
-Split out of :mod:`soccer_env.env` (the per-step hot path; scalar Python on purpose).
+Split out of :mod:`soccer_env.envs.parallel` (the per-step hot path; scalar Python on purpose).
 """
 
 from __future__ import annotations

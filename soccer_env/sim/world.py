@@ -1,15 +1,15 @@
 """The pymunk world: walled pitch with a run-off border, robots, humans, ball, kicks, collisions.
 
-Robots are dynamic discs (infinite moment, so contacts never spin them) driven every substep by
-the acceleration-limited body-frame command (:mod:`soccer_env.robot`) through a force-capped joint
-to a kinematic control body, so walls and people stop them at their surface. Humans are kinematic
-discs (they walk where their behaviour says; robots cannot push them); an inactive human is
-removed from the space. The ball is a dynamic disc slowed by rolling resistance. Collisions
-(robot vs robot, human or wall) are counted by :class:`soccer_env.collisions.ContactCounter`.
+Robots are dynamic discs driven every substep by the acceleration-limited body-frame command
+(:mod:`soccer_env.sim.robot`) through a force-capped joint to a kinematic control body
+(:mod:`soccer_env.sim.bodies`), so walls and people stop them at their surface. Humans are
+kinematic discs; an inactive human is removed from the space. The ball is a dynamic disc slowed
+by rolling resistance. Collisions (robot vs robot, human or wall) are counted by
+:class:`soccer_env.sim.collisions.ContactCounter`.
 
 The world pickles by snapshotting body states and rebuilding the space
-(:mod:`soccer_env.world_pickle`; collision callbacks are bound methods, never lambdas). Body
-access goes through the pymunk C bindings where available (:mod:`soccer_env.pymunk_fastpath`).
+(:mod:`soccer_env.sim.world_pickle`). Body access goes through the pymunk C bindings where
+available (:mod:`soccer_env.sim.pymunk_fastpath`).
 """
 
 from __future__ import annotations
@@ -20,23 +20,21 @@ from typing import Any
 import numpy as np
 import pymunk
 
-from soccer_env.collisions import BALL, HUMAN, ROBOT, WALL, ContactCounter
 from soccer_env.config import FieldConfig, PhysicsConfig, RobotConfig
 from soccer_env.geometry import wrap_angle
-from soccer_env.pymunk_fastpath import get_angle as _get_angle
-from soccer_env.pymunk_fastpath import get_pos as _get_pos
-from soccer_env.pymunk_fastpath import get_vel as _get_vel
-from soccer_env.pymunk_fastpath import get_w as _get_w
-from soccer_env.pymunk_fastpath import handle as _handle
-from soccer_env.pymunk_fastpath import set_vel as _set_vel
-from soccer_env.pymunk_fastpath import set_w as _set_w
-from soccer_env.pymunk_fastpath import space_stepper as _space_stepper
-from soccer_env.robot import MotionLimits
-from soccer_env.state import WorldState
-from soccer_env.world_pickle import world_getstate, world_setstate
-
-WALL_THICKNESS = 0.05  # m, segment radius
-DRIVE_ACCEL = 30.0  # m/s^2, force cap of the drive joint per kg: how hard a robot can push
+from soccer_env.sim.bodies import add_ball, add_human, add_robot, add_walls, new_space
+from soccer_env.sim.collisions import ContactCounter
+from soccer_env.sim.pymunk_fastpath import get_angle as _get_angle
+from soccer_env.sim.pymunk_fastpath import get_pos as _get_pos
+from soccer_env.sim.pymunk_fastpath import get_vel as _get_vel
+from soccer_env.sim.pymunk_fastpath import get_w as _get_w
+from soccer_env.sim.pymunk_fastpath import handle as _handle
+from soccer_env.sim.pymunk_fastpath import set_vel as _set_vel
+from soccer_env.sim.pymunk_fastpath import set_w as _set_w
+from soccer_env.sim.pymunk_fastpath import space_stepper as _space_stepper
+from soccer_env.sim.robot import MotionLimits
+from soccer_env.sim.world_pickle import world_getstate, world_setstate
+from soccer_env.state import BodyRows, WorldState, other_rows
 
 
 class World:
@@ -68,78 +66,37 @@ class World:
         self.dt = 1.0 / physics.physics_hz
         self.substeps = physics.substeps
         self._a_step = (self.limits.a_max * self.dt).tolist()  # velocity change per substep
+        # Per robot, the rows of every other body (BodyRows.others while all are active).
+        n_bodies = self.n_robots + self.n_humans
+        self._others = [np.delete(np.arange(n_bodies), i) for i in range(self.n_robots)]
+        self._gather = np.array(self._others, dtype=np.intp)
         self._build()
 
     # -- construction -------------------------------------------------------------------------
 
     def _build(self) -> None:
-        self.space = space = pymunk.Space()
-        space.gravity = (0.0, 0.0)
-        space.iterations = 10
-        # pymunk's default slop (0.1) is meant for pixels; in metres it lets robots sink 10 cm.
-        space.collision_slop = 0.005
-        hx = self.field_cfg.length / 2 + self.field_cfg.border
-        hy = self.field_cfg.width / 2 + self.field_cfg.border
-        corners = [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)]
-        self.walls = []
-        for a, b in zip(corners, corners[1:] + corners[:1], strict=True):
-            seg = pymunk.Segment(space.static_body, a, b, WALL_THICKNESS)
-            seg.collision_type = WALL
-            seg.elasticity = 0.5
-            seg.friction = 0.0
-            self.walls.append(seg)
-        space.add(*self.walls)
-
-        r = self.robot_cfg.radius
+        self.space = space = new_space()
+        self.walls = add_walls(space, self.field_cfg)
         self.robot_bodies: list[pymunk.Body] = []
         self.control_bodies: list[pymunk.Body] = []
         self._shape_robot: dict[pymunk.Shape, int] = {}
         for i in range(self.n_robots):
-            body = pymunk.Body(self.robot_cfg.mass, math.inf)
-            shape = pymunk.Circle(body, r)
-            shape.collision_type = ROBOT
-            shape.elasticity = 0.0
-            shape.friction = 0.2
-            # Velocity control through a joint to a kinematic "control body": the joint is solved
-            # together with the contacts, so a robot driven into a wall or a person stops at its
-            # surface. Overwriting body.velocity instead would be undone only after pymunk has
-            # already integrated positions, letting robots sink a few centimetres per substep.
-            control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
-            joint = pymunk.PivotJoint(control, body, (0.0, 0.0), (0.0, 0.0))
-            joint.max_bias = 0.0  # velocity constraint only: no positional spring
-            joint.max_force = self.robot_cfg.mass * DRIVE_ACCEL
-            joint.collide_bodies = False
-            space.add(body, shape, control, joint)
+            body, shape, control = add_robot(space, self.robot_cfg)
             self.robot_bodies.append(body)
             self.control_bodies.append(control)
             self._shape_robot[shape] = i
-
         self.human_bodies: list[pymunk.Body] = []
         self.human_shapes: list[pymunk.Circle] = []
         self._shape_human: dict[pymunk.Shape, int] = {}
         for j in range(self.n_humans):
-            body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
-            shape = pymunk.Circle(body, float(self.human_radius[j]))
-            shape.collision_type = HUMAN
-            shape.elasticity = 0.0
-            shape.friction = 0.2
-            space.add(body, shape)
+            body, shape = add_human(space, float(self.human_radius[j]))
             self.human_bodies.append(body)
             self.human_shapes.append(shape)
             self._shape_human[shape] = j
         self.human_active = np.ones(self.n_humans, dtype=bool)
         self._n_inactive = 0  # humans off the pitch (kept with human_active)
         self._all_active = np.ones(self.n_robots + self.n_humans, dtype=bool)
-
-        p = self.physics
-        moment = pymunk.moment_for_circle(p.ball_mass, 0.0, p.ball_radius)
-        self.ball_body = pymunk.Body(p.ball_mass, moment)
-        self.ball_shape = pymunk.Circle(self.ball_body, p.ball_radius)
-        self.ball_shape.collision_type = BALL
-        self.ball_shape.elasticity = p.ball_elasticity
-        self.ball_shape.friction = 0.0
-        space.add(self.ball_body, self.ball_shape)
-
+        self.ball_body, self.ball_shape = add_ball(space, self.physics)
         self.contacts = ContactCounter(self.n_robots, {**self._shape_robot, **self._shape_human})
         self.contacts.attach(space)
         self._robot_handles = [_handle(b) for b in self.robot_bodies]
@@ -166,12 +123,6 @@ class World:
     def collisions(self) -> np.ndarray:
         """Contact-begins so far, ``(n_robots, 3)``: columns robot, human, wall."""
         return self.contacts.counts
-
-    @property
-    def all_bodies_active(self) -> bool:
-        """Whether every body is active (no human off the pitch): the snapshot's ``active``
-        is then all True."""
-        return not self._n_inactive
 
     # -- episode control ----------------------------------------------------------------------
 
@@ -281,7 +232,7 @@ class World:
         """One control step: ``substeps`` physics steps at ``physics_hz``.
 
         The per-robot rate limiter is written with scalars: with a handful of robots, numpy's
-        per-call overhead would dominate (:func:`soccer_env.robot.limit_acceleration` is the
+        per-call overhead would dominate (:func:`soccer_env.sim.robot.limit_acceleration` is the
         vectorised reference the tests compare against)."""
         dt = self.dt
         robots = self._robot_handles
@@ -291,11 +242,8 @@ class World:
         sx, sy, sw = self._a_step
         cos, sin = math.cos, math.sin
         substeps = self.substeps
-        # Nothing in the physics feeds back into the rate limiter within a control step (it
-        # starts from the measured motion in command_robots), and headings integrate exactly as
-        # pymunk does (a += w dt; an infinite moment means contacts never change w). So every
-        # substep's drive velocities are computed first, robot by robot, with scalars; the
-        # substep loop then only applies them, slows the ball and steps the space.
+        # Nothing in the physics feeds back into the rate limiter within a control step, so every
+        # substep's drive velocities are computed first (docs/performance.md says why exactly).
         # Per substep, the (control handle, drive velocity, robot handle, omega) of every robot.
         subs: list[list[tuple[Any, tuple[float, float], Any, float]]] = [
             [] for _ in range(substeps)
@@ -373,12 +321,8 @@ class World:
     # -- snapshots ----------------------------------------------------------------------------
 
     def state(self) -> WorldState:
-        """A fresh ground-truth snapshot (new arrays, safe to keep)."""
-        return self.snapshot()[0]
-
-    def snapshot(self) -> tuple[WorldState, np.ndarray, np.ndarray, np.ndarray]:
-        """The state plus what :meth:`WorldState.bodies`, :meth:`WorldState.body_velocities` and
-        :meth:`WorldState.body_active` would compute, built in one pass (hot path)."""
+        """A fresh ground-truth snapshot (new arrays, safe to keep), with its
+        :class:`~soccer_env.state.BodyRows` built in the same pass (hot path)."""
         nr, nh = self.n_robots, self.n_humans
         flat: list[float] = []
         pi, two_pi = math.pi, 2.0 * math.pi
@@ -398,7 +342,20 @@ class World:
         if self._n_inactive:
             rows[nr:][~active, 3:5] = 0.0
         ball = arr[6 * (nr + nh) :]
-        state = WorldState(  # positional (hot path): the fields in declaration order
+        bodies = np.empty((nr + nh, 3))
+        bodies[:, :2] = rows[:, :2]
+        bodies[:, 2] = self._body_radius
+        body_active = self._all_active.copy()
+        if self._n_inactive:
+            body_active[nr:] = active
+            body_rows = BodyRows(
+                bodies, rows[:, 3:5].copy(), body_active, other_rows(body_active, nr), None
+            )
+        else:
+            body_rows = BodyRows(
+                bodies, rows[:, 3:5].copy(), body_active, self._others, self._gather
+            )
+        return WorldState(  # positional (hot path): the fields in declaration order
             self.time,
             self.robot_names,
             self.robot_teams,
@@ -412,14 +369,8 @@ class World:
             ball[:2],  # ball_position
             ball[2:],  # ball_velocity
             self.geometry,
+            body_rows,
         )
-        bodies = np.empty((nr + nh, 3))
-        bodies[:, :2] = rows[:, :2]
-        bodies[:, 2] = self._body_radius
-        body_active = self._all_active.copy()
-        if self._n_inactive:
-            body_active[nr:] = active
-        return state, bodies, rows[:, 3:5].copy(), body_active
 
     def __getstate__(self) -> dict[str, Any]:
         return world_getstate(self)

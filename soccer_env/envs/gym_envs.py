@@ -5,9 +5,10 @@ controlled robot is ``agent`` (default ``blue_0``); any other robot the scenario
 ``"external"`` is driven by ``others``: a behaviour name for all of them (with ``others_params``),
 a dict ``{name: behaviour or (behaviour, params)}``, or None for the env's default (GoToBall: idle;
 Match: team-mates idle, opponents ``ball_chaser`` tier easy). Observation and action
-spaces, rewards and episode ends are those of :class:`soccer_env.env.SoccerParallelEnv` for that
-agent. ``info`` is the agent's info dict: by default (``info_mode="vector"``) fixed-shape numbers
-that ``gymnasium.make_vec`` and replay buffers take, with the metrics so far as ``metrics_*``;
+spaces, rewards and episode ends are those of
+:class:`soccer_env.envs.parallel.SoccerParallelEnv` for that agent. ``info`` is the agent's info
+dict: by default (``info_mode="vector"``) fixed-shape numbers that ``gymnasium.make_vec`` and
+replay buffers take, with the metrics so far as ``metrics_*``;
 with ``info_mode="full"`` the structured view a planner reads (``estimate``, ``truth``, ``robot``,
 ``target``, ``time``, ``rewards`` per term, and ``episode_metrics`` at the episode's end). However
 an episode ended (a wrapper's ``TimeLimit`` too), ``env.unwrapped.episode_metrics()`` returns its
@@ -23,7 +24,7 @@ import gymnasium
 import numpy as np
 
 from soccer_env.config import EnvConfig, TaskConfig
-from soccer_env.env import SoccerParallelEnv
+from soccer_env.envs.parallel import SoccerParallelEnv
 from soccer_env.render import Overlay
 from soccer_env.scenarios import Scenario, resolve_scenario
 

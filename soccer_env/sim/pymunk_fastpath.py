@@ -1,7 +1,7 @@
-"""Hot-path body accessors and a lean space stepper for pymunk (used by :mod:`soccer_env.world`).
+"""Hot-path body accessors and a lean space stepper for pymunk (used by the world).
 
 pymunk's properties build a Vec2d and go through a typing mixin on every access; its C bindings
-are ~3x cheaper. The accessors take a handle (``body._body`` for the bindings, the Body itself for
+do not. The accessors take a handle (``body._body`` for the bindings, the Body itself for
 the public fallback, see :func:`handle`) and return/accept anything with .x/.y or an (x, y) tuple.
 On pymunk builds without the cffi bindings, or without the private attributes the stepper reads,
 everything falls back to the public API; so does setting the environment variable

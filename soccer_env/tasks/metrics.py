@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from soccer_env.collisions import COLLISION_TYPES
+from soccer_env.sim.collisions import COLLISION_TYPES
 from soccer_env.state import Percept, WorldState
 
 
@@ -89,16 +89,14 @@ class EpisodeMetrics:
         self,
         state: WorldState,
         collisions: np.ndarray,
-        bodies: np.ndarray | None = None,
-        active: np.ndarray | None = None,
         percepts: Sequence[Percept] | None = None,
     ) -> list[float]:
         """Fold in one control step (``percepts``: the robots' percepts of ``state``, for the
         first sight of the ball); returns each robot's ball gap (m)."""
         if percepts is not None and self._unseen:
             self._mark_sighted(float(state.time), percepts)
-        bodies = state.bodies() if bodies is None else bodies
-        active = state.body_active() if active is None else active
+        rows = state.body_rows()
+        bodies, active = rows.xyr, rows.active
         if self._radius_src is not state.robot_radius:  # shared between snapshots: cached
             self._radius_src = state.robot_radius
             self._robot_radius = state.robot_radius.tolist()

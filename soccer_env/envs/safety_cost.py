@@ -25,6 +25,8 @@ from typing import Any
 
 import numpy as np
 
+from soccer_env.tasks.base import StepContext
+
 CLEARANCE_BAND = 0.10  # m, edge-to-edge gap below which the clearance term is > 0
 
 
@@ -46,14 +48,13 @@ def _costs(new_collisions: Sequence[int], gaps: Sequence[float], band: float) ->
 
 def set_costs(
     infos: dict[str, dict[str, Any]],
-    agents: Sequence[str],
-    indices: Sequence[int],
+    ctx: StepContext,
     new_collisions: Sequence[int],
     gaps: Sequence[float],
 ) -> None:
-    """Write ``info[agent]["cost"]`` for the listed agents (robot ``indices[k]`` is
-    ``agents[k]``; ``new_collisions`` and ``gaps`` per robot, all robots; ``gaps`` is
-    :func:`soccer_env.metrics.clearances` of the step, as the episode metrics computed it)."""
+    """Write ``info[agent]["cost"]`` for the step's live agents (``new_collisions`` and ``gaps``
+    per robot; ``gaps`` is :func:`soccer_env.tasks.metrics.clearances` of the step, as the
+    episode metrics computed it)."""
     cost = _costs(new_collisions, gaps, CLEARANCE_BAND)
-    for agent, i in zip(agents, indices, strict=True):
+    for agent, i in zip(ctx.agents, ctx.robots, strict=True):
         infos[agent]["cost"] = cost[i]

@@ -1,4 +1,4 @@
-"""Pickling support for :class:`soccer_env.world.World`.
+"""Pickling support for :class:`soccer_env.sim.world.World`.
 
 pymunk spaces hold C objects and bound collision callbacks, so a world pickles as its plain
 attributes plus a snapshot of every body's state; unpickling rebuilds the space with
@@ -10,7 +10,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from soccer_env.world import World
+    from soccer_env.sim.world import World
 
 # Attributes rebuilt by World._build (pymunk objects and handles into them): never pickled.
 _REBUILT = (
