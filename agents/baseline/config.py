@@ -88,6 +88,12 @@ class BaselineConfig:
     :ivar memory_predict: remembered bodies move on at their last perceived velocity
         (constant velocity), so an opponent running beside the robot, out of the camera's
         view, stays where it is rather than where it was.
+    :ivar memory_stale: a body the perception still reports from its own memory (``obstacle_age``
+        > 0, velocity 0) is remembered from when it was last seen and keeps the speed and
+        memory length of the sighting it continues; off: each such report counts as a fresh
+        sighting of a standing body, so a body that walked out of view stays a phantom at its
+        old place for ``memory`` (3 s) after the perception drops it. Off: neutral on the
+        opponent selection set (+0.03 collisions per episode, first 117 train episodes).
     :ivar camera_fov: the camera's full field of view, for the memory [rad], in (0, 2 pi];
         ``None``: the env's, from ``info["robot"]["camera"]`` (90 degrees if the info has none).
         The memory forgets a body whose place is in view within ``min(obstacle_range, camera
@@ -160,6 +166,31 @@ class BaselineConfig:
         0.5 m/s) gets a second keep-out circle where it will be after this long at its
         perceived velocity [s], >= 0 (0: off). Both DAVG and the cf-MPC keep out of it, so the
         robot does not walk into where a person or an opponent is going.
+    :ivar speed_margin: a body seen moving faster than 0.3 m/s (the memory's ``moving_speed``;
+        a standing body reads ~0.2 m/s from the velocity noise) gets its keep-out radius grown
+        by ``speed_margin * speed`` [s], >= 0 (0: off): the cf-MPC keeps static circles over its
+        horizon, so a body walking at the robot closes ``speed * t`` of the margin before the
+        next ticks' circles catch up. Off: 0.25 s gave +0.14 / +0.07 collisions per episode on
+        the 350-episode opponent selection set (train / validation, docs/baseline.md).
+    :ivar walls: half extents ``(x, y)`` of the walled area [m], or None (walls unknown to the
+        controller). The env counts a wall contact as a collision; each wall nearer than
+        ``wall_range`` is one more cf-MPC keep-out row (a circle so large that its tangent plane
+        is the wall moved in by robot radius + ``wall_margin``); DAVG plans without them. The
+        default pitch, 14 x 9 m with a 1 m run-off, gives (8.0, 5.5); the info does not publish
+        the pitch.
+    :ivar wall_margin: the robot's centre keeps ``robot radius + wall_margin`` from a wall [m],
+        >= 0 (0.15: the pose estimate, which places the wall, is off by 0.08-0.10 m for seconds
+        at a time under the default perception; a ball at the wall stays within reach).
+    :ivar wall_range: walls farther than this are left out of the cf-MPC [m], > 0 (1.0: the
+        MPC's 4 slots go to the nearest rows; the reference near a wall is slow). ``walls``
+        off: with ``inside_push`` 0.05 it gave +0.05 collisions per episode (first 108 train
+        episodes of the opponent selection set; most wall contacts are the robot pressed between
+        an opponent and the wall).
+    :ivar inside_push: a keep-out circle the robot is already inside is, for the cf-MPC only,
+        cut to the robot's distance + this [m], >= 0 (0: off, the full radius): an exit the
+        horizon can meet, so its row binds instead of being absorbed by the slack while the robot
+        stays beside the body (DAVG still plans out through the nearest vertex). Off: see
+        ``wall_range``.
     :ivar mpc: the tracker's settings; ``None``: defaults with ``max_obstacles`` 4 (LMPC) or 8
         (NMPC) nearest keep-out circles as the MPC's collision constraints.
     """
@@ -191,6 +222,7 @@ class BaselineConfig:
     memory: float = 3.0  # s
     memory_moving: float = 0.5  # s
     memory_predict: bool = False
+    memory_stale: bool = False
     camera_fov: float | None = None  # rad; None: info["robot"]["camera"]["fov"]
     kick: bool = False
     davg: DAVGConfig = field(default_factory=lambda: DAVGConfig(n_sides=10, turn_weight=0.5))
@@ -213,6 +245,11 @@ class BaselineConfig:
     spin_guard: float = 1.0  # m
     switch_cost: float = 0.3  # m
     predict_horizon: float = 0.0  # s
+    speed_margin: float = 0.0  # s
+    walls: tuple[float, float] | None = None  # m, half extents
+    wall_margin: float = 0.15  # m
+    wall_range: float = 1.0  # m
+    inside_push: float = 0.0  # m
     # None: MPCConfig(max_obstacles=4) for the LMPC, 8 for the NMPC. The LMPC's 4 nearest
     # keep-out circles are its collision constraints (DAVG plans around all of them): on the
     # 840-episode report its records were identical to 8 slots, and with 8 perceived bodies its
@@ -260,6 +297,10 @@ class BaselineConfig:
             ("spin_guard", False),
             ("switch_cost", False),
             ("predict_horizon", False),
+            ("speed_margin", False),
+            ("wall_margin", False),
+            ("wall_range", True),
+            ("inside_push", False),
         ):
             v = getattr(self, name)
             if not _number(v) or (v <= 0 if lo_open else v < 0):
@@ -291,8 +332,15 @@ class BaselineConfig:
             raise ValueError(f"free_side must be a bool, got {self.free_side!r}")
         if not isinstance(self.ball_predict, bool):
             raise ValueError(f"ball_predict must be a bool, got {self.ball_predict!r}")
+        if not isinstance(self.memory_stale, bool):
+            raise ValueError(f"memory_stale must be a bool, got {self.memory_stale!r}")
         if not isinstance(self.memory_predict, bool):
             raise ValueError(f"memory_predict must be a bool, got {self.memory_predict!r}")
+        w = self.walls
+        if w is not None:
+            if len(w) != 2 or not all(_number(v) and v > 0 for v in w):
+                raise ValueError(f"walls must be None or two numbers > 0 [m], got {w!r}")
+            object.__setattr__(self, "walls", (float(w[0]), float(w[1])))
         if not isinstance(self.kick, bool):
             raise ValueError(f"kick must be a bool, got {self.kick!r}")
         if self.mpc is not None and not isinstance(self.mpc, MPCConfig):

@@ -55,7 +55,12 @@ from agents.baseline.actions import ActionMapper
 from agents.baseline.config import BaselineConfig
 from agents.baseline.free_side import covered_ball_goal
 from agents.baseline.goal import GoalChooser, camera_of
-from agents.baseline.obstacles import ObstacleConverter, ObstacleMemory, with_predicted
+from agents.baseline.obstacles import (
+    ObstacleConverter,
+    ObstacleMemory,
+    wall_rows,
+    with_predicted,
+)
 from agents.baseline.reference import robot_trajectory, timed_reference, turn_reference
 from agents.baseline.replan import MIN_FIRST_SEGMENT, held_path, kept_path, trim_start
 from planners.davg import DAVGPlanner
@@ -127,7 +132,9 @@ class DAVGMPCController(Controller):
         self._mpc_bounds: tuple[Any, Any] | None = None
         self.stats = ControllerStats()
         self._mapper = ActionMapper(None)
-        self._obstacles = ObstacleConverter(0.3, cfg.margin, cfg.obstacle_range, cfg.margin_per_m)
+        self._obstacles = ObstacleConverter(
+            0.3, cfg.margin, cfg.obstacle_range, cfg.margin_per_m, cfg.speed_margin
+        )
         self._memory = self._make_memory(None)
         self._trajectory = robot_trajectory(cfg.trajectory, self._mapper.robot)
         self._make_search(None)
@@ -144,6 +151,7 @@ class DAVGMPCController(Controller):
             min(cfg.obstacle_range, max_range),
             moving_horizon=cfg.memory_moving,
             predict=cfg.memory_predict,
+            stale_rows=cfg.memory_stale,
         )
 
     def _make_search(self, robot: Any) -> None:
@@ -176,7 +184,7 @@ class DAVGMPCController(Controller):
         self._mapper = ActionMapper(robot)
         r = self._mapper.robot
         self._obstacles = ObstacleConverter(
-            r.radius, cfg.margin, cfg.obstacle_range, cfg.margin_per_m
+            r.radius, cfg.margin, cfg.obstacle_range, cfg.margin_per_m, cfg.speed_margin
         )
         self._memory = self._make_memory(robot)
         self._trajectory = robot_trajectory(cfg.trajectory, r)
@@ -262,7 +270,7 @@ class DAVGMPCController(Controller):
             None if ball is goal else ball,
         )
         t3 = time.perf_counter()
-        sol = mpc.solve(pose, ref.x, ref.u, keep_out)
+        sol = mpc.solve(pose, ref.x, ref.u, self._with_walls(pose, keep_out))
         t4 = time.perf_counter()
         self.solution = sol
         if not sol.ok:
@@ -316,7 +324,7 @@ class DAVGMPCController(Controller):
         assert self.mpc is not None
         mc = self.mpc.config
         ref = turn_reference(pose, omega, mc.dt, mc.horizon)
-        sol = self.mpc.solve(pose, ref.x, ref.u, keep_out)
+        sol = self.mpc.solve(pose, ref.x, ref.u, self._with_walls(pose, keep_out))
         u = sol.u[0]
         if not sol.ok or not np.all(np.isfinite(u)):
             self.stats.mpc_failures += 1
@@ -324,6 +332,25 @@ class DAVGMPCController(Controller):
         self.solution = sol
         self._last_vx = float(u[0])
         return self._mapper(float(u[0]), float(u[1]), float(u[2]))
+
+    def _with_walls(self, pose: np.ndarray, keep_out: np.ndarray) -> np.ndarray:
+        """The cf-MPC's keep-out rows: ``keep_out`` (a circle the robot is already inside cut
+        to its distance + ``inside_push``) plus the walls within ``wall_range``
+        (``BaselineConfig.walls``; DAVG plans without them)."""
+        cfg = self.config
+        if cfg.inside_push > 0.0 and len(keep_out):
+            near = np.hypot(keep_out[:, 0] - pose[0], keep_out[:, 1] - pose[1])
+            inside = near < keep_out[:, 2]
+            if inside.any():
+                keep_out = keep_out.copy()
+                keep_out[inside, 2] = np.minimum(
+                    keep_out[inside, 2], near[inside] + cfg.inside_push
+                )
+        if cfg.walls is None:
+            return keep_out
+        clearance = self._mapper.robot.radius + cfg.wall_margin
+        walls = wall_rows(pose, cfg.walls, clearance, cfg.wall_range)
+        return np.vstack((keep_out, walls)) if len(walls) else keep_out
 
     def _spin(self, omega: float) -> np.ndarray:
         self.solution = None  # no horizon this tick: do not draw the last one

@@ -21,6 +21,8 @@ class ObstacleConverter:
     :param max_range: bodies farther than this from the robot centre are dropped [m], > 0.
     :param margin_per_m: added to the margin per metre of range to the body's centre [m/m],
         >= 0 (detection noise grows with range; see ``BaselineConfig.margin_per_m``).
+    :param speed_margin: added to the margin per m/s of a body's perceived speed [s], >= 0
+        (``BaselineConfig.speed_margin``); only speeds above ``speed_floor`` [m/s] count.
     """
 
     def __init__(
@@ -29,6 +31,8 @@ class ObstacleConverter:
         margin: float,
         max_range: float = np.inf,
         margin_per_m: float = 0.0,
+        speed_margin: float = 0.0,
+        speed_floor: float = 0.3,
     ) -> None:
         if not np.isfinite(robot_radius) or robot_radius <= 0:
             raise ValueError(f"robot_radius must be a finite number > 0 m, got {robot_radius!r}")
@@ -38,7 +42,10 @@ class ObstacleConverter:
             raise ValueError(f"max_range must be > 0 m, got {max_range!r}")
         if not np.isfinite(margin_per_m) or margin_per_m < 0:
             raise ValueError(f"margin_per_m must be a finite number >= 0, got {margin_per_m!r}")
+        if not np.isfinite(speed_margin) or speed_margin < 0:
+            raise ValueError(f"speed_margin must be a finite number >= 0 s, got {speed_margin!r}")
         self.margin_per_m = float(margin_per_m)
+        self.speed_margin, self.speed_floor = float(speed_margin), float(speed_floor)
         self.robot_radius = float(robot_radius)
         self.margin = float(margin)
         self.max_range = float(max_range)
@@ -74,6 +81,9 @@ class ObstacleConverter:
             self.speeds = np.zeros(len(out))
         else:
             self.speeds = np.asarray(speeds, dtype=float) if every else speeds[keep]
+            if self.speed_margin > 0.0:
+                v = np.nan_to_num(self.speeds)
+                out[:, 2] += self.speed_margin * np.where(v > self.speed_floor, v, 0.0)
         return out
 
 
@@ -102,6 +112,11 @@ class ObstacleMemory:
     :param predict_speed: predict only bodies seen faster than this [m/s], >= 0 (0.5: the
         default perception's velocity noise is 0.15 m/s per axis, so a standing body reads
         above 0.5 m/s with p ~0.004 per detection, above 0.3 m/s with p ~0.14).
+    :param stale_rows: a row the perception reports from its own memory (``ages`` > 0, velocity
+        reported 0) is remembered from when it was last seen (``now - age``, not now) with the
+        speed and memory length of the entry it continues (off: as a fresh sighting of a
+        standing body, so a body that walked out of view stayed a standing phantom at its old
+        place for ``horizon`` seconds after the perception dropped it).
     """
 
     def __init__(
@@ -115,6 +130,7 @@ class ObstacleMemory:
         moving_horizon: float = 0.5,
         predict: bool = False,
         predict_speed: float = 0.5,
+        stale_rows: bool = False,
     ) -> None:
         for name, value, ok, allowed in (
             ("horizon", horizon, horizon >= 0, ">= 0 s"),
@@ -132,6 +148,7 @@ class ObstacleMemory:
         self.inflation, self.match_distance = float(inflation), float(match_distance)
         self.moving_speed, self.moving_horizon = float(moving_speed), float(moving_horizon)
         self.predict, self.predict_speed = bool(predict), float(predict_speed)
+        self.stale_rows = bool(stale_rows)
         self.reset()
 
     def reset(self) -> None:
@@ -190,6 +207,20 @@ class ObstacleMemory:
             speed_new = np.hypot(vel_new[:, 0], vel_new[:, 1])
             moved = speed_new > self.moving_speed
             expiry_new[moved] = min(self.horizon, self.moving_horizon)
+        if self.stale_rows and ages is not None and len(ages) == len(good) and mem.shape[0]:
+            age = np.nan_to_num(np.asarray(ages, float)[good])
+            stale = np.flatnonzero(age > 0.0)
+            if len(stale):
+                # A row from the perception's own memory was seen ``age`` ago, at the speed of
+                # the entry it continues: remember it from then, as moving if that one was.
+                d2 = ((det[stale, None, :2] - mem[None, :, :2]) ** 2).sum(axis=-1)
+                j = np.argmin(d2, axis=1)
+                hit = d2[np.arange(len(stale)), j] < self.match_distance**2
+                rows, j = stale[hit], j[hit]
+                speed_new[rows] = np.maximum(speed_new[rows], self._speed[j])
+                seen_new[stale] = np.minimum(seen_new[stale], now - age[stale])
+                seen_new[rows] = np.minimum(seen_new[rows], self._seen[j])
+                expiry_new[rows] = np.minimum(expiry_new[rows], self._expiry[j])
         keep = (now - seen) <= expiry
         where = mem[:, :2]
         if self.predict and mem.shape[0]:
@@ -254,3 +285,30 @@ def with_predicted(
     ahead = bodies[moving].copy()
     ahead[:, :2] += horizon * velocities[moving]
     return np.vstack((bodies, ahead)), np.concatenate((speeds, speeds[moving]))
+
+
+#: A wall as a keep-out circle this large [m]: its tangent plane facing the robot is the wall's
+#: line (sag 4.5 mm 3 m along the wall).
+WALL_RADIUS = 1000.0
+
+
+def wall_rows(
+    position: np.ndarray, half_extents: tuple[float, float], clearance: float, reach: float
+) -> np.ndarray:
+    """Keep-out circles ``(k, 3)`` for the walls of the area ``|x| <= hx, |y| <= hy`` nearer than
+    ``reach`` [m] to ``position``: each a circle of radius ``WALL_RADIUS + clearance`` centred on
+    the robot's perpendicular to the wall, so its tangent plane is the wall moved in by
+    ``clearance`` [m]. A robot already within ``clearance`` of a wall gets the row "no closer"
+    (the radius shrunk to its distance), which keeps the row feasible
+    (``BaselineConfig.walls``)."""
+    hx, hy = half_extents
+    x, y = float(position[0]), float(position[1])
+    big = WALL_RADIUS
+    rows = [
+        (hx + big, y, hx - x),
+        (-hx - big, y, x + hx),
+        (x, hy + big, hy - y),
+        (x, -hy - big, y + hy),
+    ]
+    out = [(cx, cy, big + min(clearance, max(gap, 0.0))) for cx, cy, gap in rows if gap < reach]
+    return np.array(out, dtype=float).reshape(-1, 3)

@@ -37,6 +37,10 @@ class ShieldConfig:
     :ivar memory: how long a body that left the camera's view stays an obstacle [s], >= 0
         (baseline: 3 s; without it a body beside the robot is forgotten as it passes).
     :ivar memory_moving: memory of a body seen moving [s], >= 0 (baseline: 0.5 s).
+    :ivar memory_stale: a body the perception reports from its own memory (age > 0, velocity 0)
+        is remembered from when it was last seen, with the speed and memory length of the
+        sighting it continues (``BaselineConfig.memory_stale``), so ``moving_inflation`` still
+        applies to a body that walked out of view; off: a standing phantom for ``memory``.
     :ivar first_weight: weight of the deviation of the command applied now, ``u_0`` [-], > 0.
     :ivar recovery_weight: weight of the deviation of ``u_1..u_{N-1}`` [-], >= 0; small, so the
         rest of the horizon is free to brake or swerve (the backup trajectory of a predictive
@@ -75,6 +79,7 @@ class ShieldConfig:
     moving_inflation: float = 0.5  # s
     memory: float = 3.0  # s
     memory_moving: float = 0.5  # s
+    memory_stale: bool = False
     first_weight: float = 1.0
     recovery_weight: float = 0.1
     axis_weight: tuple[float, float, float] = (1.0, 4.0, 0.25)
@@ -123,6 +128,8 @@ class ShieldConfig:
         ):
             raise ValueError(f"shield axis_weight must be 3 finite numbers > 0, got {w!r}")
         object.__setattr__(self, "axis_weight", tuple(float(x) for x in w))
+        if not isinstance(self.memory_stale, bool):
+            raise ValueError(f"shield memory_stale must be a bool, got {self.memory_stale!r}")
         h = self.walls
         if h is not None:
             if not (

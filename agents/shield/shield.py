@@ -107,7 +107,11 @@ class SafetyShield(Controller):
         )
         fov, max_range = camera_of(robot)
         self._memory = ObstacleMemory(
-            cfg.memory, fov, min(cfg.obstacle_range, max_range), moving_horizon=cfg.memory_moving
+            cfg.memory,
+            fov,
+            min(cfg.obstacle_range, max_range),
+            moving_horizon=cfg.memory_moving,
+            stale_rows=cfg.memory_stale,
         )
         bounds = (tuple(self._umin), tuple(self._umax))
         if self.qp is None or bounds != self._qp_bounds:

@@ -255,3 +255,12 @@ def test_the_summary_and_report_carry_the_shield_metrics():
     assert "shield_intervention_rate" not in next(r for r in rows if r["controller"] == "x")
     table = shield_table(rows)
     assert "| shield:x | s | 0.20" in table and "| x |" not in table
+
+
+def test_memory_stale_reaches_the_shields_obstacle_memory():
+    plain = agents.make("shield:straight_chaser")
+    stale = agents.make("shield:straight_chaser", shield_memory_stale=True)
+    assert isinstance(plain, SafetyShield) and isinstance(stale, SafetyShield)
+    assert not plain._memory.stale_rows and stale._memory.stale_rows
+    with pytest.raises(ValueError, match="memory_stale must be a bool"):
+        ShieldConfig(memory_stale=1)  # type: ignore[arg-type]
