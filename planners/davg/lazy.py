@@ -8,6 +8,13 @@ when the search first asks for j's out-edges. Each pair is tested with its ends 
 builder's order (lower index first) by the same element-wise code, so an edge exists here exactly
 when it exists there, with the same length and heading, and edge keys ``tail · N + head`` sort as
 the eager graph's edge indices: the search pops the same states and returns the same path.
+
+Two broad phases keep the work near-linear in the bodies (``tests/planners/test_davg_scaling.py``
+forces each on and checks the eager graph bit for bit): covered vertices are tested only on the
+(node, polygon) pairs in each node's x-strip (:func:`near_pairs`), and a large fan of candidate
+edges from the expanded node is clipped only against the polygons whose bounding disk lies in the
+edge's direction window and within its length (:func:`fan_pairs`). Both pass the same pairs'
+values to the same element-wise tests, so only the count of pairs tested changes.
 """
 
 from __future__ import annotations
@@ -21,6 +28,12 @@ from planners.geometry import Polygons
 
 #: What :meth:`LazyVisibilityGraph.out_edges` returns: edge keys, heads, lengths, headings.
 OutEdges = tuple[list[int], list[int], list[float], list[float]]
+
+#: A node's fan of (polygons × candidate heads) at least this large gets the angular broad phase
+#: of :func:`fan_pairs`; smaller ones are cheaper tested whole.
+FAN_MIN_PAIRS = 5000
+#: Up to this many (node, polygon) pairs the covered-vertex test compares the whole table.
+NEAR_TABLE_MAX = 4096
 
 
 class LazyVisibilityGraph:
@@ -55,10 +68,7 @@ class LazyVisibilityGraph:
         if k_count:
             # depth <= tol needs |p − c| <= R + tol / cos(π/n); the cut-off adds margins on top.
             reach = polys.apothems / math.cos(math.pi / n) + 4.0 * tol + 1e-9
-            dx = points[:, :1] - polys.centers[:, 0]  # (N, K)
-            dy = points[:, 1:] - polys.centers[:, 1]
-            near = dx * dx + dy * dy <= reach * reach
-            p_idx, k_idx = np.nonzero(near)  # sorted by node
+            p_idx, k_idx = near_pairs(points, polys.centers, reach)  # grouped by node
             other = p_idx < 2
             other |= (p_idx - 2) // n != k_idx  # ignore a vertex's own polygon
             k_idx, p_idx = k_idx[other], p_idx[other]
@@ -108,9 +118,17 @@ class LazyVisibilityGraph:
         self._sup_side = support[self._side, self._poly]
         self._sup_prev = support[self._prev, self._poly]
         self._prunable = prunable
+        self._prunable_vertex = prunable.copy()  # S and G are never split
+        self._prunable_vertex[:2] = False
+        self._sides = np.concatenate([self._side, self._prev])
+        self._sup_sides = np.concatenate([self._sup_side, self._sup_prev])
         if self._prune:
             span = points.max(axis=0) - points.min(axis=0)
             self._margin = 1e-10 * math.hypot(span[0], span[1]) + 1e-12  # as the eager builder
+        # Bounding disks of the polygons for the fan broad phase (fan_pairs): the circumradius
+        # plus a margin far above the clipping's round-off (~1e-14 m on a field).
+        self._centers = polys.centers
+        self._reach = polys.apothems / math.cos(math.pi / n) * (1.0 + 1e-9) + 1e-7
         self._extra: dict[int, list[int]] = {}
         for t, h in extra:  # exit/entry edges: exempt from the visibility test
             self._extra.setdefault(t, []).append(h)
@@ -118,30 +136,29 @@ class LazyVisibilityGraph:
 
     def _tangent_from(self, j: int) -> np.ndarray:
         """(N,) bool: the pair {j, p} passes the tangency test at both ends."""
-        proj, support, margin = self._proj, self._support, self._margin
-        n_nodes = proj.shape[1]
-        ok = np.ones(n_nodes, dtype=bool)
-        poly, side, prev = self._poly, self._side, self._prev
-        # At every vertex p, the line p–j: j's distances from the two sides at p.
-        at_j = proj[:, j]
-        cur_p = at_j[side] - self._sup_side
-        prv_p = at_j[prev] - self._sup_prev
+        proj, margin, n_nodes = self._proj, self._margin, self._proj.shape[1]
+        # At every vertex p, the line p–j: j's distances from the two sides at p (one gather:
+        # rows side[p], then rows prev[p]).
+        both = proj[self._sides, j] - self._sup_sides
+        cur_p, prv_p = both[:n_nodes], both[n_nodes:]
         split = np.minimum(prv_p, cur_p) > margin
         split |= np.maximum(prv_p, cur_p) < -margin
-        split &= self._prunable
-        split[:2] = False
-        ok &= ~split
+        split &= self._prunable_vertex
         if j >= 2 and self._prunable[j]:  # at j, the line j–p: p's distances from j's sides
-            k, s, r = poly[j], side[j], prev[j]
-            cur = proj[s] - support[s, k]
-            prv = proj[r] - support[r, k]
-            split = np.minimum(prv, cur) > margin
+            k, s, r = self._poly[j], self._side[j], self._prev[j]
+            cur = proj[s] - self._support[s, k]
+            prv = proj[r] - self._support[r, k]
+            split |= np.minimum(prv, cur) > margin
             split |= np.maximum(prv, cur) < -margin
-            ok &= ~split
-        return ok
+        return ~split
 
     def out_edges(self, j: int) -> OutEdges:
-        """Node j's out-edges sorted by head: keys ``j · N + head``, heads, lengths, headings."""
+        """Node j's out-edges sorted by head: keys ``j · N + head``, heads, lengths, headings.
+
+        Each candidate pair is tested as the eager builder tests it: ends ``(lo, hi)`` in index
+        order, direction ``points[hi] − points[lo]``, which is ``±(points[head] − points[j])``
+        exactly (float negation is exact), so one difference serves the test and the output.
+        """
         found = self._cache.get(j)
         if found is not None:
             return found
@@ -156,26 +173,38 @@ class LazyVisibilityGraph:
             if self.goal_inside:
                 mask[1] = False  # G inside: its entry only
             heads = np.flatnonzero(mask)
+        rel = points[heads] - points[j]
+        length = np.sqrt(rel[:, 0] * rel[:, 0] + rel[:, 1] * rel[:, 1])
         if heads.size:
-            lo, hi = np.minimum(heads, j), np.maximum(heads, j)  # the eager builder's (a, b)
-            d = points[hi] - points[lo]
-            far = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1]) > tol
+            far = length > tol
             if not far.all():
-                heads, lo, hi, d = heads[far], lo[far], hi[far], d[far]
-            if self._support.shape[1] and heads.size:
+                heads, rel, length = heads[far], rel[far], length[far]
+            k_count = self._support.shape[1]
+            if k_count and heads.size:
                 normals = self._normals
-                den = normals[:, :1] * d[:, 0] + normals[:, 1:] * d[:, 1]  # (n, E)
+                # normals · (points[hi] − points[lo]): the sign of rel flips where head < j.
+                flip = np.where(heads > j, 1.0, -1.0)
+                dx, dy = rel[:, 0] * flip, rel[:, 1] * flip
+                den = normals[:, :1] * dx + normals[:, 1:] * dy  # (n, E)
                 proj = self._proj
-                heads = heads[~_segments_cross(proj[:, lo], proj[:, hi], den, self._support, tol)]
+                pairs = None
+                if k_count * heads.size >= FAN_MIN_PAIRS:
+                    pairs = fan_pairs(points[j], rel, self._centers, self._reach)
+                lo, hi = np.minimum(heads, j), np.maximum(heads, j)  # the eager builder's (a, b)
+                crossed = _segments_cross(proj[:, lo], proj[:, hi], den, self._support, tol, pairs)
+                if crossed.any():
+                    free = ~crossed
+                    heads, rel, length = heads[free], rel[free], length[free]
         extra = self._extra.get(j)
         if extra:
             heads = np.union1d(heads, np.array(extra, dtype=heads.dtype))
-        d = points[heads] - points[j]
+            rel = points[heads] - points[j]
+            length = np.sqrt(rel[:, 0] * rel[:, 0] + rel[:, 1] * rel[:, 1])
         found = self._cache[j] = (
             (heads + j * n_nodes).tolist(),
             heads.tolist(),
-            np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1]).tolist(),
-            np.arctan2(d[:, 1], d[:, 0]).tolist(),
+            length.tolist(),
+            np.arctan2(rel[:, 1], rel[:, 0]).tolist(),
         )
         return found
 
@@ -191,3 +220,77 @@ def build_lazy_graph(
 ) -> LazyVisibilityGraph:
     """:func:`~planners.davg.visibility.build_graph`'s graph, out-edges tested on demand."""
     return LazyVisibilityGraph(start, goal, start_dir, goal_dir, polys, tol, prune)
+
+
+def near_pairs(
+    points: np.ndarray, centers: np.ndarray, reach: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(point, disk) index pairs with ``|p − c|² <= reach²``, grouped by point (ascending).
+
+    The comparison is the (N × K) table's, element for element; many pairs are first narrowed
+    to the disks whose centre lies in the point's x-strip of half-width ``max(reach)``, found by
+    two searchsorted ends on the centres sorted by x, so the work grows with N plus the pairs
+    in the strips rather than with N · K. Within a point, disks come in x order then (small
+    inputs) index order: callers reduce each point's pairs with order-free operations.
+    """
+    n_points, n_disks = points.shape[0], centers.shape[0]
+    if n_points * n_disks <= NEAR_TABLE_MAX:
+        dx = points[:, :1] - centers[:, 0]  # (N, K)
+        dy = points[:, 1:] - centers[:, 1]
+        p_all, k_all = np.nonzero(dx * dx + dy * dy <= reach * reach)
+        return p_all, k_all
+    order = np.argsort(centers[:, 0], kind="stable")
+    sorted_x = centers[order, 0]
+    width = float(reach.max()) * (1.0 + 1e-9) + 1e-9
+    first = np.searchsorted(sorted_x, points[:, 0] - width, side="left")
+    count = np.searchsorted(sorted_x, points[:, 0] + width, side="right") - first
+    p_idx = np.repeat(np.arange(n_points), count)
+    k_idx = order[np.arange(p_idx.size) + np.repeat(first - (np.cumsum(count) - count), count)]
+    dx = points[p_idx, 0] - centers[k_idx, 0]
+    dy = points[p_idx, 1] - centers[k_idx, 1]
+    keep = dx * dx + dy * dy <= reach[k_idx] * reach[k_idx]
+    return p_idx[keep], k_idx[keep]
+
+
+def fan_pairs(
+    origin: np.ndarray, rel: np.ndarray, centers: np.ndarray, reach: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(polygon, segment) pairs where segment ``origin → origin + rel[e]`` may meet the disk.
+
+    :param origin: (2,) the fan's common end (the expanded node).
+    :param rel: (E, 2) the other ends minus ``origin``, none zero.
+    :param centers: (K, 2) disk centres; ``reach`` (K,) their radii (the polygons' circumradii
+        with a margin).
+
+    A superset of the pairs where the segment meets the disk, found without the (K × E) table:
+    seen from ``origin``, disk k at distance d > ρ covers the directions within
+    ``asin(ρ / d)`` of its centre's, so with the segments sorted by direction its candidates are
+    one run of that order (two searchsorted ends on the order repeated past 2π), kept where the
+    segment is at least ``d − ρ`` long; a disk containing ``origin`` takes every segment. The
+    runs are padded by 1e-9 rad, so round-off cannot drop a pair.
+    """
+    n_seg = rel.shape[0]
+    angle = np.arctan2(rel[:, 1], rel[:, 0])
+    order = np.argsort(angle, kind="stable")
+    ring = angle[order]
+    ring = np.concatenate([ring, ring + 2.0 * math.pi])
+    cx = centers[:, 0] - origin[0]
+    cy = centers[:, 1] - origin[1]
+    dist = np.sqrt(cx * cx + cy * cy)
+    inside = dist <= reach
+    half = np.arcsin(np.minimum(reach / np.where(inside, 1.0, dist), 1.0)) + 1e-9
+    lo = np.arctan2(cy, cx) - half
+    lo = np.where(lo <= -math.pi, lo + 2.0 * math.pi, lo)  # now in (-π, π)
+    first = np.searchsorted(ring, lo, side="left")
+    count = np.searchsorted(ring, lo + 2.0 * half, side="right") - first
+    count = np.minimum(count, n_seg)
+    first[inside] = 0
+    count[inside] = n_seg
+    total = int(count.sum())
+    k_idx = np.repeat(np.arange(centers.shape[0]), count)
+    base = np.repeat(first - (np.cumsum(count) - count), count)
+    e_idx = order[(np.arange(total) + base) % n_seg]
+    length2 = rel[:, 0] * rel[:, 0] + rel[:, 1] * rel[:, 1]
+    near = np.maximum(dist - reach, 0.0)[k_idx]
+    keep = length2[e_idx] >= near * near * (1.0 - 1e-9)
+    return k_idx[keep], e_idx[keep]

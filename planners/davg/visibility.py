@@ -276,24 +276,37 @@ def _upper(size: int) -> np.ndarray:
 
 
 def _segments_cross(
-    proj_a: np.ndarray, proj_b: np.ndarray, den: np.ndarray, support: np.ndarray, tol: float
+    proj_a: np.ndarray,
+    proj_b: np.ndarray,
+    den: np.ndarray,
+    support: np.ndarray,
+    tol: float,
+    pairs: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
     """(E,) bool: segment e crosses the interior of some polygon (Cyrus–Beck, as in geometry).
 
     :param proj_a: (n, E) ``normals · a[e]``; ``proj_b`` likewise for the other end.
     :param den: (n, E) ``normals · (b[e] − a[e])``.
     :param support: (n, K) half-plane offsets b.
+    :param pairs: ``(k_idx, e_idx)``, the only (polygon, segment) pairs that can cross (a
+        superset of the crossing pairs, e.g. :func:`planners.davg.lazy.fan_pairs`); None: all.
 
     First a cheap exact filter: a segment with both ends outside one (tol-shrunk) half-plane of
     polygon k cannot cross it — Cyrus–Beck then gives an empty interval (num ≤ 0 at t = 0 and 1) —
     so only the (polygon, segment) pairs overlapping on every normal are clipped. The clipping is
     that of :func:`planners.geometry.segments_cross` (same ratios, masks and comparisons) on those
-    pairs, laid out (n, M) so every reduction runs over the first axis.
+    pairs, laid out (n, M) so every reduction runs over the first axis. Each pair's result is
+    element-wise, so it does not depend on which other pairs are tested with it.
     """
     limit = support - tol  # (n, K)
     low = np.minimum(proj_a, proj_b)  # (n, E)
-    maybe = (low[:, None, :] < limit[:, :, None]).all(axis=0)  # (K, E)
-    k_idx, e_idx = np.nonzero(maybe)
+    if pairs is None:
+        maybe = (low[:, None, :] < limit[:, :, None]).all(axis=0)  # (K, E)
+        k_idx, e_idx = np.nonzero(maybe)
+    else:
+        k_idx, e_idx = pairs
+        maybe = (low[:, e_idx] < limit[:, k_idx]).all(axis=0)
+        k_idx, e_idx = k_idx[maybe], e_idx[maybe]
     crosses = np.zeros(proj_a.shape[1], dtype=bool)
     if k_idx.size == 0:
         return crosses

@@ -11,9 +11,10 @@ import math
 import numpy as np
 import pytest
 
+import planners.davg.lazy as lazy_module
 import planners.davg.planner as planner_module
 from planners.davg import DAVGConfig, DAVGPlanner
-from planners.davg.lazy import LazyVisibilityGraph, build_lazy_graph
+from planners.davg.lazy import LazyVisibilityGraph, build_lazy_graph, fan_pairs, near_pairs
 from planners.davg.search import augmented_search
 from planners.davg.visibility import build_graph, unit
 from planners.geometry import regular_polygons
@@ -105,3 +106,69 @@ def test_many_bodies_match_the_oracle() -> None:
         want = oracle_plan(start, goal, obstacles.tolist(), 4, 0.5)
         assert path.status == want["status"]
         assert path.cost == pytest.approx(want["cost"], rel=1e-9)
+
+
+@pytest.mark.parametrize("forced", ["windows", "tables"])
+@pytest.mark.parametrize("seed", range(6))
+def test_both_broad_phases_give_the_eager_graph(monkeypatch, forced: str, seed: int) -> None:
+    """The angular fan windows and the x-strip near pairs (forced on for every node), and the
+    whole tables (forced on for every size), each give the eager graph bit for bit, on crowded
+    scenes (up to 150 bodies on a small pitch: most vertices covered) and spread ones."""
+    on = forced == "windows"
+    monkeypatch.setattr(lazy_module, "FAN_MIN_PAIRS", 0 if on else 10**12)
+    monkeypatch.setattr(lazy_module, "NEAR_TABLE_MAX", 0 if on else 10**12)
+    rng = np.random.default_rng(100 + seed)
+    prune = seed != 4  # unpruned: every pair of a small scene
+    n = int(rng.integers(20, 150)) if prune else 25
+    half = float(rng.choice([5.0, 7.0, 15.0]))
+    start, goal, obstacles = _scene(rng, n, half, (0.2, 0.8))
+    if seed % 2:  # start inside a body, goal heading set
+        obstacles[0] = (start[0] + 0.1, start[1], 0.6)
+    polys = regular_polygons(obstacles, int(rng.choice([4, 10, 18])))
+    eager, lazy = _both(start, goal, polys, prune=prune, goal_heading=0.5 * seed)
+    _assert_same_graph(eager, lazy)
+
+
+def _segment_meets_disk(origin, rel, center, radius) -> bool:
+    t = float(np.clip(np.dot(center - origin, rel) / np.dot(rel, rel), 0.0, 1.0))
+    return float(np.linalg.norm(origin + t * rel - center)) <= radius
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_fan_pairs_hold_every_segment_disk_contact(seed: int) -> None:
+    """fan_pairs is a superset of the (disk, segment) contacts found by brute force, including
+    directions exactly at ±π, disks around the origin and segments ending on a disk."""
+    rng = np.random.default_rng(seed)
+    origin = rng.uniform(-3, 3, 2)
+    rel = rng.uniform(-6, 6, (int(rng.integers(1, 60)), 2))
+    rel[0] = (-2.0, 0.0)  # angle +π
+    rel[-1] = (-3.0, -0.0)  # angle -π
+    centers = rng.uniform(-8, 8, (int(rng.integers(1, 80)), 2))
+    reach = rng.uniform(0.1, 1.5, centers.shape[0])
+    centers[0] = origin + np.array([0.05, 0.0])  # contains the origin
+    centers[-1] = origin + rel[1] + np.array([0.0, reach[-1]])  # touched at a segment's end
+    k_idx, e_idx = fan_pairs(origin, rel, centers, reach)
+    got = set(zip(k_idx.tolist(), e_idx.tolist(), strict=True))
+    assert len(got) == k_idx.size  # no pair twice
+    for k in range(centers.shape[0]):
+        for e in range(rel.shape[0]):
+            if _segment_meets_disk(origin, rel[e], centers[k], reach[k]):
+                assert (k, e) in got, (k, e)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_near_pairs_equal_the_table(monkeypatch, seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    points = rng.uniform(-10, 10, (int(rng.integers(1, 300)), 2))
+    centers = rng.uniform(-10, 10, (int(rng.integers(1, 100)), 2))
+    points[0] = centers[0]
+    reach = rng.uniform(0.1, 2.0, centers.shape[0])
+    want = near_pairs(points, centers, reach)  # whole table at this size or not, then forced
+    monkeypatch.setattr(lazy_module, "NEAR_TABLE_MAX", 0)
+    strip = near_pairs(points, centers, reach)
+    monkeypatch.setattr(lazy_module, "NEAR_TABLE_MAX", 10**12)
+    table = near_pairs(points, centers, reach)
+    assert np.array_equal(table[0], strip[0])  # grouped by point, ascending
+    as_set = {tuple(p) for p in np.column_stack(table).tolist()}
+    assert as_set == {tuple(p) for p in np.column_stack(strip).tolist()}
+    assert as_set == {tuple(p) for p in np.column_stack(want).tolist()}
