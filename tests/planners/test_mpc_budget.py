@@ -8,6 +8,7 @@ import pytest
 
 import planners.mpc.base as mpc_base
 import planners.mpc.nonlinear as mpc_nonlinear
+import planners.mpc.sqp as mpc_sqp
 from planners.models import rollout
 from planners.mpc import MPCConfig, MPCStatus, NonlinearMPC
 from scripts.bench.nmpc import random_instance
@@ -27,7 +28,7 @@ class _FakeClock:
 @pytest.fixture
 def clock(monkeypatch):
     fake = _FakeClock(1e-4)
-    for module in (mpc_base, mpc_nonlinear):
+    for module in (mpc_base, mpc_nonlinear, mpc_sqp):
         monkeypatch.setattr(module, "time", fake)
     return fake
 
