@@ -27,15 +27,16 @@ test: $(STAMP)
 	$(PY) -m pytest -q -n 2
 
 # The world, env and MPC tests with every private-API fast path switched off (pymunk's C
-# bindings in soccer_env.pymunk_fastpath, OSQP's compiled solver object in planners.mpc.qp_solver):
+# bindings in soccer_env.sim.pymunk_fastpath, OSQP's compiled solver object in planners.mpc.qp_solver):
 # the public-API fallbacks, which tests/soccer_env/test_pymunk_fastpath.py and
 # tests/planners/test_mpc_fallbacks.py also compare bit for bit with the fast paths (~20 s).
 test-public-api: $(STAMP)
 	HUMANOID_SOCCER_PUBLIC_API=1 $(PY) -m pytest -q -n 2 tests/soccer_env/test_world.py \
 		tests/soccer_env/test_env.py tests/planners/test_mpc_api.py tests/planners/test_mpc_tracking.py
 
-# The core tests (tests/soccer_env, tests/planners) in a second venv with pyproject's floors pinned
-# (3-5.5 min here, so not in .ci/run yet).
+# The core tests (the MPC, DAVG, world, env and API tests) in a second venv with pyproject's floors
+# pinned and no torch/cvxpy/casadi; .ci/run runs it last. The venv is reused while the floors and
+# pyproject.toml are unchanged (FLOORS_FRESH=1 rebuilds it): ~2.5 min reused, ~5 min fresh here.
 test-floors:
 	bash scripts/ci_floors.sh
 

@@ -19,7 +19,6 @@ from pettingzoo.test import (
     seed_test,
     state_test,
 )
-from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import soccer_env
 from soccer_env import soccer_v0
@@ -53,11 +52,23 @@ def test_render():
 
 @pytest.mark.parametrize("perception", [None, "default"])
 @pytest.mark.parametrize("env_id", soccer_env.GYM_IDS)
-def test_gymnasium_and_sb3_checkers(env_id, perception):
+def test_gymnasium_checker(env_id, perception):
     env = gymnasium.make(env_id, perception=perception)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # any checker warning is a failure
         gym_check_env(env.unwrapped, skip_render_check=True)
+    env.close()
+
+
+@pytest.mark.parametrize("perception", [None, "default"])
+@pytest.mark.parametrize("env_id", soccer_env.GYM_IDS)
+def test_sb3_checker(env_id, perception):
+    # Skipped only where stable-baselines3 is absent: the floors venv (scripts/ci_floors.sh),
+    # which has the core dependencies alone.
+    sb3_check_env = pytest.importorskip("stable_baselines3.common.env_checker").check_env
+    env = gymnasium.make(env_id, perception=perception)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # any checker warning is a failure
         sb3_check_env(env.unwrapped, warn=True)
     env.close()
 
