@@ -60,6 +60,11 @@ class TrainConfig:
     search_memory: bool = _f(
         False, "policy input: + where the robot has looked and how long the ball is unseen"
     )
+    search_bonus: float = _f(
+        0.0,
+        "training reward per share of the pitch first brought into view before the ball is "
+        "first seen (needs search_memory; the eval env and the metrics never get it; 0: off)",
+    )
     learning_rate: float = _f(3e-4, "optimiser step size")
     gamma: float = _f(0.99, "discount factor per control step (0.05 s)")
     net_arch: tuple[int, ...] = _f((128, 128), "hidden layer widths of actor and critic")
@@ -128,6 +133,7 @@ class TrainConfig:
             ("ent_coef", 0.0, 10.0),
             ("tau", 0.0, 1.0),
             ("time_budget", 0.0, 1e7),
+            ("search_bonus", 0.0, 1e3),
         ):
             v = getattr(self, name)
             if not isinstance(v, (int, float)) or not low <= v <= high or v != v:
@@ -144,6 +150,8 @@ class TrainConfig:
             raise ValueError(
                 f"collision_penalty must be in [0, 1e3] or None, got {self.collision_penalty!r}"
             )
+        if self.search_bonus and not self.search_memory:
+            raise ValueError("search_bonus needs search_memory (the bonus is its new view)")
         if self.search_memory and self.multiagent:
             raise ValueError("search_memory is for the single-agent envs, not with multiagent")
         if self.multiagent and self.vec_env != "dummy":

@@ -220,7 +220,8 @@ def make_single_env(
     if cfg.search_memory:
         from agents.rl.search_memory import SearchMemory, SearchMemoryWrapper
 
-        env = SearchMemoryWrapper(env, SearchMemory.for_training(cfg.perception, cfg.n_obs_bodies))
+        memory = SearchMemory.for_training(cfg.perception, cfg.n_obs_bodies)
+        env = SearchMemoryWrapper(env, memory, bonus=0.0 if eval_env else cfg.search_bonus)
     return env
 
 

@@ -16,6 +16,12 @@ preset's; occlusion is ignored (a cell in the view cone counts as looked at).
 - ``search_time_unseen``: seconds since the ball was last detected (or since the episode began)
   / :data:`HORIZON` s, capped at 1 (the env's own ``ball_age`` saturates at 5 s);
 - ``search_ball_ever_seen``: 1 once the ball has been detected this episode.
+
+Optional training shaping (``TrainConfig.search_bonus``, :class:`SearchMemoryWrapper`'s
+``bonus``): until the ball is first detected, each step earns ``bonus`` x the share of the
+pitch's cells that entered the view cone for the first time (at most ``bonus`` per episode), as
+the extra reward term ``info["rewards"]["search"]``. The evaluation env and the metrics never
+get it.
 """
 
 from __future__ import annotations
@@ -67,6 +73,7 @@ class SearchMemory:
         self._seen = np.zeros(len(self._cells), dtype=bool)
         self._unseen_time = 0.0
         self._ever = False
+        self.new_share = 0.0  # share of all cells first seen by the last update()
 
     @classmethod
     def for_training(cls, perception: Any, n_obs_bodies: int = 6) -> SearchMemory:
@@ -85,10 +92,16 @@ class SearchMemory:
         dt = EnvConfig().physics.control_dt
         return cls((hx, hy), camera.fov, camera.max_range, dt, index)  # type: ignore[arg-type]
 
+    @property
+    def ever_seen(self) -> bool:
+        """Whether the ball has been detected this episode (up to the last update)."""
+        return self._ever
+
     def reset(self) -> None:
         self._seen[:] = False
         self._unseen_time = 0.0
         self._ever = False
+        self.new_share = 0.0
 
     def update(self, obs: np.ndarray) -> np.ndarray:
         """Add this step's view to the memory; the features, float32 ``(SIZE,)``."""
@@ -98,7 +111,9 @@ class SearchMemory:
         d = self._cells - (x, y)
         dist = np.hypot(d[:, 0], d[:, 1])
         bearing = np.mod(np.arctan2(d[:, 1], d[:, 0]) - heading + math.pi, 2 * math.pi) - math.pi
+        before = int(np.count_nonzero(self._seen))
         self._seen |= (dist <= self._range) & (np.abs(bearing) <= self._half_fov)
+        self.new_share = (int(np.count_nonzero(self._seen)) - before) / len(self._seen)
         if obs[iv] > 0.5:
             self._unseen_time, self._ever = 0.0, True
         else:
@@ -113,10 +128,14 @@ class SearchMemory:
 
 
 class SearchMemoryWrapper(gymnasium.Wrapper):
-    """Appends :class:`SearchMemory`'s features to a flat Box observation."""
+    """Appends :class:`SearchMemory`'s features to a flat Box observation; with ``bonus`` > 0,
+    adds the search shaping term (module docstring) to the reward."""
 
-    def __init__(self, env: gymnasium.Env, memory: SearchMemory) -> None:
+    def __init__(self, env: gymnasium.Env, memory: SearchMemory, bonus: float = 0.0) -> None:
         super().__init__(env)
+        if not (isinstance(bonus, (int, float)) and 0.0 <= bonus <= 1e3):
+            raise ValueError(f"bonus must be in [0, 1e3], got {bonus!r}")
+        self.bonus = float(bonus)
         space = env.observation_space
         if not isinstance(space, gymnasium.spaces.Box) or len(space.shape) != 1:
             raise ValueError(f"SearchMemoryWrapper needs a flat Box observation, got {space}")
@@ -135,4 +154,12 @@ class SearchMemoryWrapper(gymnasium.Wrapper):
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         obs, reward, term, trunc, info = self.env.step(action)
-        return self._extend(obs), float(reward), term, trunc, info
+        searching = not self.memory.ever_seen
+        extended = self._extend(obs)
+        if self.bonus and searching:
+            # the view of this step counts while the ball is unseen up to (and on) first sight
+            extra = self.bonus * self.memory.new_share
+            reward = float(reward) + extra
+            if isinstance(info.get("rewards"), dict):
+                info["rewards"] = {**info["rewards"], "search": extra}
+        return extended, float(reward), term, trunc, info

@@ -120,3 +120,34 @@ def test_trained_model_rebuilds_the_features_like_the_wrapper(tmp_path):
     fresh.reset(0, {})
     mine = np.stack([fresh.act(o, {}) for o in raws])
     np.testing.assert_array_equal(mine, np.stack(acts))
+
+
+def test_search_bonus_pays_new_view_until_first_sight_and_only_in_training():
+    cfg = TrainConfig(
+        scenario="rl_interceptor", search_memory=True, search_bonus=2.0, perception="default"
+    )
+    env = make_single_env(cfg)
+    assert isinstance(env, SearchMemoryWrapper) and env.bonus == 2.0
+    plain = make_single_env(TrainConfig(scenario="rl_interceptor", search_memory=True))
+    obs, _ = env.reset(seed=3)
+    plain.reset(seed=3)
+    total, turning = 0.0, np.array([0.0, 0.0, 1.0, 0.0], np.float32)  # turn on the spot
+    for _ in range(200):
+        was_searching = not env.memory.ever_seen
+        seen_before = int(env.memory._seen.sum())
+        obs, reward, term, trunc, info = env.step(turning)
+        _, base, *_ = plain.step(turning)
+        new = (int(env.memory._seen.sum()) - seen_before) / len(env.memory._seen)
+        extra = info["rewards"].get("search", 0.0)
+        assert reward == pytest.approx(base + extra)  # same env seed: the rest is unchanged
+        assert extra == pytest.approx(2.0 * new if was_searching else 0.0)
+        total += extra
+        if term or trunc:
+            break
+    assert 0.0 < total <= 2.0
+    # the evaluation env (model selection) never gets the bonus
+    assert make_single_env(cfg, eval_env=True).bonus == 0.0
+    with pytest.raises(ValueError, match="search_bonus needs search_memory"):
+        TrainConfig(search_bonus=1.0)
+    with pytest.raises(ValueError, match="search_bonus"):
+        TrainConfig(search_memory=True, search_bonus=-1.0)
