@@ -20,15 +20,27 @@ from agents.baseline.search import SearchPattern
 from planners.geometry import wrap_angle
 
 
-def _goal(info: dict[str, Any], search: SearchPattern) -> np.ndarray | None:
-    """The ball estimate, else the search pattern's point (None: turn on the spot)."""
-    target = info.get("target")
-    if target is None:
-        return search.step(info["estimate"]["pose"], float(info.get("time", 0.0)))
-    return np.asarray(target, dtype=float)[:2]
+class _Chaser(Controller):
+    """Shared by the chasers: the action mapper for the robot's limits (read at reset) and the
+    search pattern they follow until the ball is seen."""
+
+    def __init__(self) -> None:
+        self._map = ActionMapper(None)
+        self._search = SearchPattern()
+
+    def reset(self, seed: int | None, info: dict[str, Any]) -> None:
+        self._map = ActionMapper(structured_info(info, type(self).__name__).get("robot"))
+        self._search.reset()
+
+    def _goal(self, info: dict[str, Any]) -> np.ndarray | None:
+        """The ball estimate, else the search pattern's point (None: turn on the spot)."""
+        target = info.get("target")
+        if target is None:
+            return self._search.step(info["estimate"]["pose"], float(info.get("time", 0.0)))
+        return np.asarray(target, dtype=float)[:2]
 
 
-class StraightChaser(Controller):
+class StraightChaser(_Chaser):
     """Turn toward the target and walk straight at it; avoids nothing (the naive baseline).
 
     :param heading_gain: omega = gain * bearing error [1/s], > 0.
@@ -40,18 +52,13 @@ class StraightChaser(Controller):
             raise ValueError(f"heading_gain must be a finite number > 0, got {heading_gain!r}")
         if not (math.isfinite(speed_fraction) and 0 < speed_fraction <= 1):
             raise ValueError(f"speed_fraction must be in (0, 1], got {speed_fraction!r}")
+        super().__init__()
         self.heading_gain = float(heading_gain)
         self.speed_fraction = float(speed_fraction)
-        self._map = ActionMapper(None)
-        self._search = SearchPattern()
-
-    def reset(self, seed: int | None, info: dict[str, Any]) -> None:
-        self._map = ActionMapper(structured_info(info, type(self).__name__).get("robot"))
-        self._search.reset()
 
     def act(self, observation: np.ndarray, info: dict[str, Any]) -> np.ndarray:
         pose = structured_info(info, "StraightChaser")["estimate"]["pose"]
-        goal = _goal(info, self._search)
+        goal = self._goal(info)
         if goal is None:
             return self._map(0.0, 0.0, self._search.omega)
         # (wrap_angle of a float is a float: float() only tells the type checker)
@@ -63,7 +70,7 @@ class StraightChaser(Controller):
         return self._map(speed, 0.0, self.heading_gain * bearing)
 
 
-class PotentialField(Controller):
+class PotentialField(_Chaser):
     """Classic artificial potential field (Khatib): attraction to the target, repulsion from each
     perceived body within ``influence`` of its edge, the resulting world-frame velocity turned
     into a body-frame command while the robot turns to face it.
@@ -92,19 +99,14 @@ class PotentialField(Controller):
             if not (math.isfinite(value) and ok):
                 raise ValueError(f"{name} must be finite and {allowed}, got {value!r}")
         self.attraction, self.repulsion, self.influence = attraction, repulsion, influence
+        super().__init__()
         self.speed_fraction, self.heading_gain = speed_fraction, heading_gain
-        self._map = ActionMapper(None)
-        self._search = SearchPattern()
-
-    def reset(self, seed: int | None, info: dict[str, Any]) -> None:
-        self._map = ActionMapper(structured_info(info, type(self).__name__).get("robot"))
-        self._search.reset()
 
     def act(self, observation: np.ndarray, info: dict[str, Any]) -> np.ndarray:
         est = structured_info(info, "PotentialField")["estimate"]
         pose = np.asarray(est["pose"], dtype=float)
         r = self._map.robot
-        goal = _goal(info, self._search)
+        goal = self._goal(info)
         if goal is None:
             return self._map(0.0, 0.0, self._search.omega)
         v = self.attraction * (goal - pose[:2])

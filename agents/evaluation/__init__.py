@@ -11,7 +11,9 @@ Usage::
                               records_path="results/records.jsonl"))
     print(format_table([r for r in res.summary if r["suite"] == "generalisation"]))
 
-``EvalConfig`` holds every option (the evaluation CLI is generated from its fields).
+``EvalConfig`` holds every option (the evaluation CLI is generated from its fields);
+``EpisodeRecord`` and ``SummaryRow`` (:mod:`.schema`) are the typed shapes of the records and
+summary rows.
 """
 
 from agents.evaluation.config import EvalConfig
@@ -28,6 +30,7 @@ from agents.evaluation.plots import plot
 from agents.evaluation.records import RecordWriter, read_records
 from agents.evaluation.report import format_table, markdown_table, write_markdown
 from agents.evaluation.runner import EvaluationResult, evaluate
+from agents.evaluation.schema import EpisodeRecord, RunHeader, SummaryRow
 from agents.evaluation.stats import Estimate, km_median, km_median_ci, mean_ci
 from agents.evaluation.suites import SUITES, with_ball_known
 from agents.evaluation.summary import rows_as_dicts, summarize
@@ -35,13 +38,16 @@ from agents.evaluation.summary import rows_as_dicts, summarize
 __all__ = [
     "SUITES",
     "ControllerSpec",
+    "EpisodeRecord",
     "EpisodeRunner",
     "EpisodeTask",
     "Estimate",
     "EvalConfig",
     "EvaluationResult",
     "RecordWriter",
+    "RunHeader",
     "RunSettings",
+    "SummaryRow",
     "comparable",
     "controller_seed",
     "env_seed",

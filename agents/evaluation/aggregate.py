@@ -40,12 +40,16 @@ import math
 import zlib
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from agents.evaluation.schema import EpisodeRecord
 from agents.evaluation.stats import CONFIDENCE, SEED
 from agents.evaluation.summary import suite_of
+
+if TYPE_CHECKING:
+    from agents.evaluation.runner import EvaluationResult
 
 SCORES = ("time_score", "success", "collision_free")
 POI_SCORES = ("time_score", "collision_free")
@@ -82,10 +86,17 @@ def _seed(*names: str) -> int:
     return int(np.random.SeedSequence([SEED, *keys]).generate_state(1, dtype=np.uint32)[0])
 
 
-def time_score(record: dict[str, Any], normalisation: str = "lower_bound") -> float:
+def _metrics(record: EpisodeRecord) -> dict[str, Any]:
+    # Scores are computed for ``ok`` records only: they always carry their metrics.
+    m = record["metrics"]
+    assert m is not None, "an ok record has metrics"
+    return m
+
+
+def time_score(record: EpisodeRecord, normalisation: str = "lower_bound") -> float:
     """The episode's ``time_score`` in [0, 1] (see the module docstring); NaN when the lower
     bound it needs is missing."""
-    m = record["metrics"]
+    m = _metrics(record)
     t = m.get("time_to_ball")
     if t is None:
         return 0.0
@@ -102,9 +113,9 @@ def time_score(record: dict[str, Any], normalisation: str = "lower_bound") -> fl
     return float(np.clip(lb / t, 0.0, 1.0))
 
 
-def episode_scores(record: dict[str, Any], normalisation: str = "lower_bound") -> dict[str, float]:
+def episode_scores(record: EpisodeRecord, normalisation: str = "lower_bound") -> dict[str, float]:
     """All per-episode scores of an ``ok`` record, plus its raw ``collisions``."""
-    m = record["metrics"]
+    m = _metrics(record)
     return {
         "time_score": time_score(record, normalisation),
         "success": 1.0 if m["success"] else 0.0,
@@ -132,7 +143,7 @@ class ScoreTable:
 
 
 def score_table(
-    records: Sequence[dict[str, Any]],
+    records: Sequence[EpisodeRecord],
     suite: str,
     controllers: Sequence[str] | None = None,
     tasks: Sequence[str] | None = None,
@@ -172,7 +183,7 @@ def score_table(
         )
     runs = [common[t][:n] for t in task_list]
     used = [ok[(c, t, e)] for c in ctrls for t, es in zip(task_list, runs, strict=True) for e in es]
-    has_bound = all(r["metrics"].get("time_to_ball_lower_bound") is not None for r in used)
+    has_bound = all(_metrics(r).get("time_to_ball_lower_bound") is not None for r in used)
     normalisation = "lower_bound" if has_bound else "time_limit"
     if not has_bound and used:
         notes.append(
@@ -270,7 +281,7 @@ def aggregate(
     return out
 
 
-def suite_aggregates(result: Any, **kwargs: Any) -> list[dict[str, Any]]:
+def suite_aggregates(result: EvaluationResult, **kwargs: Any) -> list[dict[str, Any]]:
     """:func:`aggregate` of every suite of an ``EvaluationResult`` (tasks in the order of
     ``result.suites`` when it has them, else of ``result.scenarios``)."""
     suites = getattr(result, "suites", None) or {}

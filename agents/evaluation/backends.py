@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.evaluation.episode import EpisodeRunner, EpisodeTask, RunSettings
+from agents.evaluation.schema import EpisodeRecord
 
 BACKENDS = ("local", "ray")
 REPO_ROOT = str(Path(__file__).resolve().parents[2])
@@ -52,12 +53,12 @@ def _init_worker(settings: RunSettings, parent_pid: int | None = None) -> None:
     _WORKER = EpisodeRunner(settings)
 
 
-def _run_in_worker(task: EpisodeTask) -> dict[str, Any]:
+def _run_in_worker(task: EpisodeTask) -> EpisodeRecord:
     assert _WORKER is not None
     return _WORKER.run(task)
 
 
-def run_serial(tasks: Sequence[EpisodeTask], settings: RunSettings) -> Iterator[dict[str, Any]]:
+def run_serial(tasks: Sequence[EpisodeTask], settings: RunSettings) -> Iterator[EpisodeRecord]:
     runner = EpisodeRunner(settings)
     try:
         for task in tasks:
@@ -68,14 +69,14 @@ def run_serial(tasks: Sequence[EpisodeTask], settings: RunSettings) -> Iterator[
 
 def run_processes(
     tasks: Sequence[EpisodeTask], settings: RunSettings, workers: int
-) -> Iterator[dict[str, Any]]:
+) -> Iterator[EpisodeRecord]:
     """``workers`` spawned processes (spawn, not fork: safe with threads in the parent, e.g. torch
     or an OSQP build using OpenMP), at most ``2 * workers`` tasks in flight."""
     ctx = multiprocessing.get_context("spawn")
     pending = list(reversed(tasks))
     init = (settings, os.getpid())
     with ProcessPoolExecutor(workers, ctx, initializer=_init_worker, initargs=init) as ex:
-        futures: set[Future[dict[str, Any]]] = set()
+        futures: set[Future[EpisodeRecord]] = set()
         while pending or futures:
             while pending and len(futures) < 2 * workers:
                 futures.add(ex.submit(_run_in_worker, pending.pop()))
@@ -89,7 +90,7 @@ def run_ray(
     settings: RunSettings,
     workers: int,
     address: str | None = None,
-) -> Iterator[dict[str, Any]]:
+) -> Iterator[EpisodeRecord]:
     """Ray tasks on a local single-node cluster (``address=None``: started here with
     ``num_cpus=workers`` and shut down at the end) or on the cluster at ``address`` (the code must
     be importable there). One actor per worker keeps the env/controller caches warm."""
@@ -132,7 +133,7 @@ class _RayWorker:
     def __init__(self, settings: RunSettings) -> None:
         _init_worker(settings)
 
-    def run(self, task: EpisodeTask) -> dict[str, Any]:
+    def run(self, task: EpisodeTask) -> EpisodeRecord:
         return _run_in_worker(task)
 
 
@@ -143,7 +144,7 @@ def run_tasks(
     backend: str = "local",
     workers: int = 1,
     ray_address: str | None = None,
-) -> Iterator[dict[str, Any]]:
+) -> Iterator[EpisodeRecord]:
     """Records of ``tasks`` as they finish, on ``backend`` (``"local"``: this process when
     ``workers == 1``, else that many processes; ``"ray"``)."""
     if backend not in BACKENDS:

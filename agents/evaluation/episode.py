@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.evaluation.schema import EpisodeRecord
 from agents.evaluation.suites import (
     GENERALISATION,
     LIBRARY,
@@ -195,11 +196,11 @@ class EpisodeRunner:
             env.close()
         self._envs.clear()
 
-    def run(self, task: EpisodeTask) -> dict[str, Any]:
+    def run(self, task: EpisodeTask) -> EpisodeRecord:
         """The record of one episode; never raises (a failure is recorded with the error)."""
         s = self.settings
         split = task.split(s)
-        rec: dict[str, Any] = {
+        rec: EpisodeRecord = {
             "type": "episode",
             "suite": task.suite,
             "controller": task.controller.label,
@@ -295,6 +296,6 @@ def _frame(env: Any, ctrl: Any) -> np.ndarray:
     return np.asarray(env.render())
 
 
-def comparable(record: dict[str, Any]) -> dict[str, Any]:
+def comparable(record: EpisodeRecord) -> dict[str, Any]:
     """``record`` without its machine-dependent entries."""
     return {k: v for k, v in record.items() if k not in NONDETERMINISTIC}

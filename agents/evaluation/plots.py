@@ -8,12 +8,16 @@ import math
 import os
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from agents.evaluation.schema import MetricKey, SummaryRow
 from agents.evaluation.stats import Estimate, km_curve
 from agents.evaluation.summary import ALL, DEFAULT_SUITE, _values, suite_of
+
+if TYPE_CHECKING:
+    from agents.evaluation.runner import EvaluationResult
 
 
 def _pyplot() -> Any:
@@ -26,7 +30,7 @@ def _pyplot() -> Any:
     return plt
 
 
-def plot(result: Any, out_dir: str | Path, prefix: str = "eval") -> list[Path]:
+def plot(result: EvaluationResult, out_dir: str | Path, prefix: str = "eval") -> list[Path]:
     """Bar charts (collisions per episode, success rate, KM median time-to-ball, each with 95% CI
     error bars) and KM time-to-ball curves per scenario. Returns the PNG paths."""
     plt = _pyplot()
@@ -37,11 +41,12 @@ def plot(result: Any, out_dir: str | Path, prefix: str = "eval") -> list[Path]:
     paths = []
     width = 0.8 / max(1, len(ctrls))
     x = np.arange(len(scens))
-    for metric, label in (
+    bars: tuple[tuple[MetricKey, str], ...] = (
         ("collisions", "collisions per episode"),
         ("success", "success rate"),
         ("time_to_ball", "median time to ball [s] (KM; censored at the time limit)"),
-    ):
+    )
+    for metric, label in bars:
         fig, ax = plt.subplots(figsize=(max(6, 1.6 * len(scens)), 4))
         for i, c in enumerate(ctrls):
             vals, lo, hi = [], [], []
@@ -84,23 +89,27 @@ def plot(result: Any, out_dir: str | Path, prefix: str = "eval") -> list[Path]:
     for ax, s in zip(axes.flat, scens, strict=False):
         for c in ctrls:
             recs = [r for r in result.records if r["controller"] == c and r["scenario"] == s]
-            v = _values(recs)
-            if v["time_to_ball"].size:
-                t, sf = km_curve(v["time_to_ball"], v["reached"])
+            arrays = _values(recs)
+            if arrays["time_to_ball"].size:
+                t, sf = km_curve(arrays["time_to_ball"], arrays["reached"])
                 ax.step(t, 1.0 - sf, where="post", label=c)
         ax.set_title(s, fontsize=9)
         ax.set_xlabel("time [s]")
         ax.set_ylabel("P(reached ball)")
         ax.grid(alpha=0.3)
-    for ax in list(axes.flat)[len(scens) :]:
-        ax.axis("off")
     axes.flat[0].legend(fontsize=7)
-    fig.tight_layout()
-    p = out / f"{prefix}_time_to_ball_km.png"
-    fig.savefig(p, dpi=110)
-    plt.close(fig)
-    paths.append(p)
+    paths.append(_save_grid(plt, fig, axes, len(scens), out / f"{prefix}_time_to_ball_km.png"))
     return paths
+
+
+def _save_grid(plt: Any, fig: Any, axes: Any, used: int, path: Path) -> Path:
+    """Blank the panels of a grid figure past the first ``used``, save it to ``path``, close it."""
+    for ax in list(axes.flat)[used:]:
+        ax.axis("off")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def pareto_front(points: Sequence[tuple[float, float]]) -> list[bool]:
@@ -130,7 +139,7 @@ def _err(e: Estimate, v: float) -> tuple[float, float]:
 
 
 def _pareto_panel(
-    ax: Any, rows: Sequence[dict[str, Any]], title: str, cap: float, colors: dict[str, Any]
+    ax: Any, rows: Sequence[SummaryRow], title: str, cap: float, colors: dict[str, Any]
 ) -> None:
     """One panel: a point per controller (KM median time to ball x mean collisions, 95% CI
     whiskers), the front drawn as a line and its points filled. Medians beyond the limit are
@@ -173,7 +182,7 @@ def _pareto_panel(
     ax.grid(alpha=0.3)
 
 
-def plot_pareto(result: Any, out_dir: str | Path, prefix: str = "eval") -> list[Path]:
+def plot_pareto(result: EvaluationResult, out_dir: str | Path, prefix: str = "eval") -> list[Path]:
     """One PNG per suite, ``<prefix>_pareto_<suite>.png``: a Pareto panel per scenario (family
     or scene) and a pooled panel (``ALL``) when the suite has several. Lower-left is better;
     filled points are on the front, hollow ones are dominated."""
@@ -203,13 +212,7 @@ def plot_pareto(result: Any, out_dir: str | Path, prefix: str = "eval") -> list[
             cell = [r for r in rows if r["scenario"] == scen]
             title = f"{suite}: pooled over {len(panels) - 1}" if scen == ALL else scen
             _pareto_panel(ax, cell, title, cap, colors)
-        for ax in list(axes.flat)[len(panels) :]:
-            ax.axis("off")
-        fig.tight_layout()
-        p = out / f"{prefix}_pareto_{suite}.png"
-        fig.savefig(p, dpi=110)
-        plt.close(fig)
-        paths.append(p)
+        paths.append(_save_grid(plt, fig, axes, len(panels), out / f"{prefix}_pareto_{suite}.png"))
     return paths
 
 
@@ -256,7 +259,7 @@ def plot_aggregates(
 
 
 def report_plots(
-    result: Any,
+    result: EvaluationResult,
     out_dir: str | Path,
     prefix: str = "eval",
     aggregates: Sequence[dict[str, Any]] | None = None,

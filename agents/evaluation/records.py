@@ -14,10 +14,13 @@ import json
 import math
 import os
 import warnings
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeGuard
 
 import numpy as np
+
+from agents.evaluation.schema import EpisodeRecord, RunHeader
 
 
 def _default(value: Any) -> Any:
@@ -39,7 +42,7 @@ def _clean(value: Any) -> Any:
     return value
 
 
-def dumps(record: dict[str, Any]) -> str:
+def dumps(record: Mapping[str, Any]) -> str:
     return json.dumps(_clean(record), default=_default, sort_keys=True)
 
 
@@ -47,25 +50,26 @@ def dumps(record: dict[str, Any]) -> str:
 _RECORD_KEYS = (("controller", str), ("scenario", str), ("episode", int), ("status", str))
 
 
-def _is_record(obj: Any) -> bool:
+def _is_record(obj: Any) -> TypeGuard[EpisodeRecord]:
     return obj.get("type") == "episode" and all(
         isinstance(obj.get(k), t) and not isinstance(obj.get(k), bool) for k, t in _RECORD_KEYS
     )
 
 
-def _is_header(obj: Any) -> bool:
+def _is_header(obj: Any) -> TypeGuard[RunHeader]:
     return (
         isinstance(obj, dict) and obj.get("type") == "run" and isinstance(obj.get("settings"), dict)
     )
 
 
-def read_records(path: str | Path) -> tuple[dict[str, Any] | None, list[dict[str, Any]]]:
+def read_records(path: str | Path) -> tuple[RunHeader | None, list[EpisodeRecord]]:
     """(last header or None, episode records) of a JSONL file, in file order.
 
     Unparsable lines (cut short by an interruption) are skipped silently; a line that is valid
     JSON but neither a header nor an episode record is skipped with a warning naming its line.
     """
-    header, records = None, []
+    header: RunHeader | None = None
+    records: list[EpisodeRecord] = []
     p = Path(path)
     if not p.exists():
         return None, []
@@ -132,8 +136,12 @@ class RecordWriter:
     ) -> None:
         self.path = Path(path)
         ctrls = json.loads(dumps(controllers or {}))
-        header = {"type": "run", "settings": json.loads(dumps(settings)), "controllers": ctrls}
-        self.existing: list[dict[str, Any]] = []
+        header: RunHeader = {
+            "type": "run",
+            "settings": json.loads(dumps(settings)),
+            "controllers": ctrls,
+        }
+        self.existing: list[EpisodeRecord] = []
         existing = self.path.exists() and first_line(self.path) is not None
         if existing and not (resume or overwrite):
             raise ValueError(
@@ -183,12 +191,12 @@ class RecordWriter:
             if fh.read(1) != b"\n":
                 self._fh.write("\n")
 
-    def _write(self, obj: dict[str, Any]) -> None:
+    def _write(self, obj: Mapping[str, Any]) -> None:
         self._fh.write(dumps(obj) + "\n")
         self._fh.flush()
         os.fsync(self._fh.fileno())
 
-    def append(self, record: dict[str, Any]) -> None:
+    def append(self, record: EpisodeRecord) -> None:
         self._write(record)
 
     def close(self) -> None:

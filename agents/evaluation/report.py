@@ -9,12 +9,17 @@ import math
 import os
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+from agents.evaluation.schema import EpisodeRecord, RowKey, ShieldKey, SummaryRow
 from agents.evaluation.stats import Estimate
 from agents.evaluation.summary import DEFAULT_SUITE, suite_of
 
-COLUMNS = (
+if TYPE_CHECKING:
+    from agents.evaluation.runner import EvaluationResult
+
+#: (header, row key); None: the collisions by type in one cell.
+COLUMNS: tuple[tuple[str, RowKey | None], ...] = (
     ("controller", "controller"),
     ("scenario", "scenario"),
     ("n", "episodes"),
@@ -50,7 +55,7 @@ def fmt(est: Estimate, digits: int = 2) -> str:
 KM_COLUMNS = ("time_to_ball", "time_to_first_sight", "approach_time")
 
 
-def table_rows(rows: Sequence[dict[str, Any]]) -> list[list[str]]:
+def table_rows(rows: Sequence[SummaryRow]) -> list[list[str]]:
     """Header and cells of the table; a ``suite`` column first when the rows span suites."""
     columns = list(COLUMNS)
     if len({r.get("suite", DEFAULT_SUITE) for r in rows}) > 1:
@@ -60,22 +65,19 @@ def table_rows(rows: Sequence[dict[str, Any]]) -> list[list[str]]:
         line = []
         for _, key in columns:
             if key is None:
-                line.append(
-                    "/".join(
-                        _num(r[f"collisions_{k}"].value, 2) for k in ("robot", "human", "wall")
-                    )
-                )
+                by_type = (r["collisions_robot"], r["collisions_human"], r["collisions_wall"])
+                line.append("/".join(_num(e.value, 2) for e in by_type))
             elif key not in r:  # rows summarised before the metric existed
                 line.append("-")
-            elif isinstance(r[key], Estimate):
-                line.append(fmt(r[key], 1 if key in KM_COLUMNS else 2))
+            elif isinstance(value := r[key], Estimate):
+                line.append(fmt(value, 1 if key in KM_COLUMNS else 2))
             else:
-                line.append(str(r[key]))
+                line.append(str(value))
         out.append(line)
     return out
 
 
-def format_table(rows: Sequence[dict[str, Any]]) -> str:
+def format_table(rows: Sequence[SummaryRow]) -> str:
     """Fixed-width text table of summary rows (95% CIs in brackets)."""
     cells = table_rows(rows)
     widths = [max(len(r[i]) for r in cells) for i in range(len(cells[0]))]
@@ -84,7 +86,7 @@ def format_table(rows: Sequence[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
+def markdown_table(rows: Sequence[SummaryRow]) -> str:
     cells = table_rows(rows)
     head = "| " + " | ".join(cells[0]) + " |"
     sep = "|" + "|".join("---" for _ in cells[0]) + "|"
@@ -92,7 +94,7 @@ def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
     return "\n".join([head, sep, *body])
 
 
-SHIELD_COLUMNS = (
+SHIELD_COLUMNS: tuple[tuple[str, ShieldKey], ...] = (
     ("intervention rate", "shield_intervention_rate"),
     ("mean change", "shield_command_change_mean"),
     ("max change", "shield_command_change_max"),
@@ -100,7 +102,7 @@ SHIELD_COLUMNS = (
 )
 
 
-def shield_table(rows: Sequence[dict[str, Any]]) -> str:
+def shield_table(rows: Sequence[SummaryRow]) -> str:
     """Markdown table of the shield metrics of the rows that have them ("" if none): share of
     ticks changed, mean and max change of the normalised (vx, vy, omega) action, QP failures."""
     rows = [r for r in rows if "shield_intervention_rate" in r]
@@ -119,7 +121,7 @@ SUITE_TITLES = {
 }
 
 
-def _suites(result: Any) -> dict[str, list[str]]:
+def _suites(result: EvaluationResult) -> dict[str, list[str]]:
     """Suite -> scenario names, from ``result.suites`` or (older results) the records."""
     suites = getattr(result, "suites", None)
     if suites:
@@ -131,7 +133,7 @@ def _suites(result: Any) -> dict[str, list[str]]:
     return out
 
 
-def _counts(records: Sequence[dict[str, Any]], names: Sequence[str]) -> str:
+def _counts(records: Sequence[EpisodeRecord], names: Sequence[str]) -> str:
     """The number of distinct episodes per scenario (one number when they all agree)."""
     per = {s: len({int(r["episode"]) for r in records if r["scenario"] == s}) for s in names}
     values = sorted(set(per.values()))
@@ -145,7 +147,9 @@ def _perception(s: Any) -> str:
     return "ground truth" if p is None else f"`{p}`"
 
 
-def header_lines(result: Any, command: str, elapsed: float = 0.0, resumed: int = 0) -> list[str]:
+def header_lines(
+    result: EvaluationResult, command: str, elapsed: float = 0.0, resumed: int = 0
+) -> list[str]:
     """The protocol: command, suites (split, instances/episodes), seeds, perception,
     ball_known, time limit, episode count and wall time."""
     s = result.settings
@@ -199,7 +203,7 @@ def header_lines(result: Any, command: str, elapsed: float = 0.0, resumed: int =
     return lines
 
 
-def _aggregates(result: Any, aggregates: Sequence[dict[str, Any]] | None) -> Any:
+def _aggregates(result: EvaluationResult, aggregates: Sequence[dict[str, Any]] | None) -> Any:
     if aggregates is not None:
         return {a["suite"]: a for a in aggregates}
     from agents.evaluation.aggregate import suite_aggregates
@@ -211,7 +215,7 @@ def _aggregates(result: Any, aggregates: Sequence[dict[str, Any]] | None) -> Any
 
 
 def write_markdown(
-    result: Any,
+    result: EvaluationResult,
     path: str | Path,
     command: str,
     plots: Sequence[Path] = (),

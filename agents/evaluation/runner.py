@@ -10,7 +10,6 @@ import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 from agents.evaluation.backends import run_tasks
 from agents.evaluation.checks import (
@@ -21,6 +20,7 @@ from agents.evaluation.checks import (
 from agents.evaluation.config import EvalConfig
 from agents.evaluation.episode import ControllerSpec, EpisodeTask, RunSettings
 from agents.evaluation.records import RecordWriter
+from agents.evaluation.schema import EpisodeRecord, SummaryRow
 from agents.evaluation.suites import (
     GENERALISATION,
     ScenarioSource,
@@ -34,8 +34,8 @@ class EvaluationResult:
     """Records (sorted by controller, scenario, episode) and the summary rows (each with its
     ``suite``); ``suites`` maps each suite run to its scenario/family names in run order."""
 
-    records: list[dict[str, Any]]
-    summary: list[dict[str, Any]]
+    records: list[EpisodeRecord]
+    summary: list[SummaryRow]
     controllers: list[str]
     scenarios: list[str]
     settings: RunSettings
@@ -130,7 +130,7 @@ def evaluate(config: EvalConfig) -> EvaluationResult:
                     t = EpisodeTask(spec, s, e, str(path), suite=suite_of[s])
                 tasks.append(t)
     writer = None
-    done: dict[tuple[str, str, int], dict[str, Any]] = {}
+    done: dict[tuple[str, str, int], EpisodeRecord] = {}
     if config.records_path is not None:
         writer = RecordWriter(
             config.records_path,
@@ -165,7 +165,7 @@ def evaluate(config: EvalConfig) -> EvaluationResult:
             writer.close()
     results.sort(key=lambda r: (r["controller"], r["scenario"], r["episode"]))
     labels = [s.label for s in specs]
-    summary = []
+    summary: list[SummaryRow] = []
     for suite, names in suites.items():
         mine = [r for r in results if r["scenario"] in names]
         summary += [{**row, "suite": suite} for row in summarize(mine, labels, names)]
@@ -173,7 +173,9 @@ def evaluate(config: EvalConfig) -> EvaluationResult:
     return EvaluationResult(results, summary, labels, scenarios, settings, resumed, suites)
 
 
-def _progress(total: int, initial: int, enabled: bool | None) -> Callable[[Any], None]:
+def _progress(
+    total: int, initial: int, enabled: bool | None
+) -> Callable[[EpisodeRecord | None], None]:
     """A progress bar (tqdm when installed, else one stderr line); ``None`` closes it."""
     if enabled is None:
         enabled = sys.stderr.isatty()
@@ -184,7 +186,7 @@ def _progress(total: int, initial: int, enabled: bool | None) -> Callable[[Any],
     except ImportError:  # pragma: no cover - tqdm is in the rl extra
         count = [initial]
 
-        def plain(rec: Any) -> None:
+        def plain(rec: EpisodeRecord | None) -> None:
             if rec is None:
                 print(file=sys.stderr)
                 return
@@ -194,7 +196,7 @@ def _progress(total: int, initial: int, enabled: bool | None) -> Callable[[Any],
         return plain
     bar = tqdm(total=total, initial=initial, unit="ep", dynamic_ncols=True)
 
-    def update(rec: Any) -> None:
+    def update(rec: EpisodeRecord | None) -> None:
         if rec is None:
             bar.close()
             return

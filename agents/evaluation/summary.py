@@ -15,26 +15,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, get_args
 
 import numpy as np
 
+from agents.evaluation.schema import CellSummary, EpisodeRecord, MetricKey, ShieldKey, SummaryRow
 from agents.evaluation.stats import Estimate, km_median_ci, mean_ci
 
-METRICS = (
-    "collisions",
-    "collisions_robot",
-    "collisions_human",
-    "collisions_wall",
-    "success",
-    "time_to_ball",
-    "time_to_first_sight",
-    "approach_time",
-    "path_length",
-    "min_clearance",
-)
+METRICS: tuple[MetricKey, ...] = get_args(MetricKey)  # in summary and table order
 #: Right-censored metrics: (times key, event-flag key) in :func:`_values`.
-KM_METRICS = {
+KM_METRICS: dict[MetricKey, tuple[str, str]] = {
     "time_to_ball": ("time_to_ball", "reached"),
     "time_to_first_sight": ("time_to_first_sight", "seen"),
     "approach_time": ("approach_time", "approach_reached"),
@@ -43,15 +33,16 @@ ALL = "ALL"
 DEFAULT_SUITE = "library"
 #: Per-episode metrics of a shielded controller (record key ``"shield"``, agents.shield), as
 #: summary keys ``shield_<name>``: mean and 95% CI over the cell's shielded episodes.
-SHIELD_METRICS = ("intervention_rate", "command_change_mean", "command_change_max", "qp_failures")
+SHIELD_KEYS: dict[ShieldKey, str] = {k: k.removeprefix("shield_") for k in get_args(ShieldKey)}
+SHIELD_METRICS = tuple(SHIELD_KEYS.values())
 
 
-def suite_of(record: dict[str, Any]) -> str:
+def suite_of(record: EpisodeRecord) -> str:
     """The record's suite (``"library"`` for records written before suites existed)."""
     return str(record.get("suite") or DEFAULT_SUITE)
 
 
-def _values(records: Sequence[dict[str, Any]]) -> dict[str, np.ndarray]:
+def _values(records: Sequence[EpisodeRecord]) -> dict[str, np.ndarray]:
     """Per-episode arrays of the ``ok`` records. ``time_to_first_sight``/``seen`` cover the
     records that have the metric; ``approach_time``/``approach_reached`` those where the ball
     was seen, so their lengths may differ from the others'."""
@@ -60,6 +51,7 @@ def _values(records: Sequence[dict[str, Any]]) -> dict[str, np.ndarray]:
     out: dict[str, list[float]] = {k: [] for k in keys}
     for r in ok:
         m = r["metrics"]
+        assert m is not None
         by = m.get("collisions_by_type", {})
         out["collisions"].append(float(m["collisions"]))
         for k in ("robot", "human", "wall"):
@@ -85,33 +77,39 @@ def _values(records: Sequence[dict[str, Any]]) -> dict[str, np.ndarray]:
     return {k: np.asarray(v, dtype=float) for k, v in out.items()}
 
 
-def summarize_cell(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
+def summarize_cell(records: Sequence[EpisodeRecord]) -> CellSummary:
     """Estimates for one group of episode records (failed episodes counted, not measured)."""
     v = _values(records)
-    row: dict[str, Any] = {
-        "episodes": len(records),
-        "failed": sum(1 for r in records if r.get("status") != "ok"),
-    }
+    estimates: dict[MetricKey, Estimate] = {}
     for k in METRICS:
         if k in KM_METRICS:
             times, events = KM_METRICS[k]
-            row[k] = km_median_ci(v[times], v[events])
+            estimates[k] = km_median_ci(v[times], v[events])
         else:
-            row[k] = mean_ci(v[k])
+            estimates[k] = mean_ci(v[k])
+    row = CellSummary(
+        episodes=len(records),
+        failed=sum(1 for r in records if r.get("status") != "ok"),
+        **estimates,  # type: ignore[typeddict-item]  # every MetricKey, in METRICS order
+    )
     shielded = [r["shield"] for r in records if r.get("status") == "ok" and r.get("shield")]
-    for k in SHIELD_METRICS if shielded else ():
-        row[f"shield_{k}"] = mean_ci(np.array([float(s[k]) for s in shielded]))
+    for key, name in SHIELD_KEYS.items() if shielded else ():
+        row[key] = mean_ci(np.array([float(s[name]) for s in shielded]))
     return row
 
 
+def _row(suite: str, controller: str, scenario: str, cell: CellSummary) -> SummaryRow:
+    return {"suite": suite, "controller": controller, "scenario": scenario, **cell}
+
+
 def summarize(
-    records: Sequence[dict[str, Any]],
+    records: Sequence[EpisodeRecord],
     controllers: Sequence[str] | None = None,
     scenarios: Sequence[str] | None = None,
     *,
     pooled: bool = True,
     suites: Sequence[str] | None = None,
-) -> list[dict[str, Any]]:
+) -> list[SummaryRow]:
     """Rows ``{"suite", "controller", "scenario", "episodes", "failed", <metric>: Estimate}``,
     suite-major, then in the given controller and scenario orders (default: first appearance),
     with an ``ALL`` scenario row per suite and controller pooling its episodes when ``pooled``
@@ -125,7 +123,7 @@ def summarize(
     scens = list(scenarios) if scenarios else list(dict.fromkeys(r["scenario"] for r in recs))
     present = list(dict.fromkeys(suite_of(r) for r in records))
     order = [s for s in suites if s in present] if suites else present
-    rows = []
+    rows: list[SummaryRow] = []
     for suite in order:
         in_suite = [r for r in recs if suite_of(r) == suite and r["scenario"] in scens]
         suite_scens = [s for s in scens if any(r["scenario"] == s for r in in_suite)]
@@ -134,17 +132,13 @@ def summarize(
             for s in suite_scens:
                 cell = [r for r in mine if r["scenario"] == s]
                 if cell:
-                    rows.append(
-                        {"suite": suite, "controller": c, "scenario": s} | summarize_cell(cell)
-                    )
+                    rows.append(_row(suite, c, s, summarize_cell(cell)))
             if pooled and len(suite_scens) > 1 and mine:
-                rows.append(
-                    {"suite": suite, "controller": c, "scenario": ALL} | summarize_cell(mine)
-                )
+                rows.append(_row(suite, c, ALL, summarize_cell(mine)))
     return rows
 
 
-def rows_as_dicts(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+def rows_as_dicts(rows: Sequence[SummaryRow]) -> list[dict[str, Any]]:
     """JSON-friendly copy of :func:`summarize` rows."""
     return [
         {k: (v.as_dict() if isinstance(v, Estimate) else v) for k, v in row.items()} for row in rows

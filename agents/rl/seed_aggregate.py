@@ -22,12 +22,13 @@ from typing import Any
 import numpy as np
 
 from agents.evaluation.aggregate import INTERVAL_REPS, SCORES, _interval, _rliable, score_table
+from agents.evaluation.schema import EpisodeRecord
 
 SCORES_ALL = (*SCORES, "collisions")
 
 
 def seed_matrices(
-    records: Sequence[dict[str, Any]],
+    records: Sequence[EpisodeRecord],
     suite: str,
     recipes: Mapping[str, Sequence[str]],
 ) -> tuple[dict[str, dict[str, np.ndarray]], list[str], list[str]]:
@@ -60,7 +61,7 @@ def seed_matrices(
 
 
 def seed_aggregate(
-    records: Sequence[dict[str, Any]],
+    records: Sequence[EpisodeRecord],
     suite: str,
     recipes: Mapping[str, Sequence[str]],
     reps: int = INTERVAL_REPS,

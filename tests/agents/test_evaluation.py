@@ -3,6 +3,7 @@ resume, failures recorded without stopping the run, bad names, and the baseline-
 
 from __future__ import annotations
 
+import functools
 import json
 
 import numpy as np
@@ -10,18 +11,11 @@ import pytest
 
 import agents
 from agents import Controller
-from agents.evaluation import (
-    EvalConfig,
-    comparable,
-    controller_seed,
-    env_seed,
-    evaluate,
-    format_table,
-    read_records,
-)
+from agents.evaluation import comparable, controller_seed, env_seed, format_table, read_records
 from agents.evaluation.summary import rows_as_dicts
+from tests.agents import eval_helpers
 
-FAST = {"time_limit": 2.0, "progress": False}
+run_eval = functools.partial(eval_helpers.run_eval, time_limit=2.0)
 
 
 def test_env_seed_is_paired_across_controllers_and_distinct_across_episodes_and_scenarios():
@@ -33,14 +27,7 @@ def test_env_seed_is_paired_across_controllers_and_distinct_across_episodes_and_
 
 
 def test_every_controller_sees_the_same_scenario_instance():
-    res = evaluate(
-        EvalConfig(
-            controllers=["random", "straight_chaser"],
-            scenarios=["gotoball_default"],
-            episodes=3,
-            **FAST,
-        )
-    )
+    res = run_eval(controllers=["random", "straight_chaser"], episodes=3)
     by_ctrl = {}
     for r in res.records:
         by_ctrl.setdefault(r["controller"], []).append((r["episode"], r["env_seed"]))
@@ -49,15 +36,12 @@ def test_every_controller_sees_the_same_scenario_instance():
 
 
 def _run(**kw):
-    return evaluate(
-        EvalConfig(
-            controllers=["davg_lmpc", "random"],
-            scenarios=["sudden_obstacle", "gotoball_default"],
-            episodes=2,
-            base_seed=7,
-            **FAST,
-            **kw,
-        )
+    return run_eval(
+        controllers=["davg_lmpc", "random"],
+        scenarios=["sudden_obstacle", "gotoball_default"],
+        episodes=2,
+        base_seed=7,
+        **kw,
     )
 
 
@@ -77,35 +61,13 @@ def test_identical_results_for_one_worker_two_workers_and_ray():
 
 
 def test_resumed_run_gives_the_same_summary_as_an_uninterrupted_one(tmp_path):
-    full = evaluate(
-        EvalConfig(
-            controllers=["straight_chaser", "random"],
-            scenarios=["gotoball_default"],
-            episodes=4,
-            **FAST,
-        )
-    )
+    full = run_eval(controllers=["straight_chaser", "random"], episodes=4)
     path = tmp_path / "records.jsonl"
-    evaluate(
-        EvalConfig(
-            controllers=["straight_chaser", "random"],
-            scenarios=["gotoball_default"],
-            episodes=[0, 2],
-            records_path=path,
-            **FAST,
-        )
-    )
+    run_eval(controllers=["straight_chaser", "random"], episodes=[0, 2], records_path=path)
     with path.open("a") as fh:  # the process died mid-write
         fh.write('{"type": "episode", "controller": "random", "scen')
-    resumed = evaluate(
-        EvalConfig(
-            controllers=["straight_chaser", "random"],
-            scenarios=["gotoball_default"],
-            episodes=4,
-            records_path=path,
-            resume=True,
-            **FAST,
-        )
+    resumed = run_eval(
+        controllers=["straight_chaser", "random"], episodes=4, records_path=path, resume=True
     )
     _same(full, resumed)
     assert resumed.resumed == 4 and full.resumed == 0
@@ -113,27 +75,9 @@ def test_resumed_run_gives_the_same_summary_as_an_uninterrupted_one(tmp_path):
     assert header["settings"]["time_limit"] == 2.0
     assert len(recs) == 8  # 4 from the first run, 4 new, the torn line dropped
     with pytest.raises(ValueError, match="resume"):
-        evaluate(
-            EvalConfig(
-                controllers=["random"],
-                scenarios=["gotoball_default"],
-                episodes=1,
-                records_path=path,
-                **FAST,
-            )
-        )
+        run_eval(records_path=path)
     with pytest.raises(ValueError, match="settings"):
-        evaluate(
-            EvalConfig(
-                controllers=["random"],
-                scenarios=["gotoball_default"],
-                episodes=1,
-                records_path=path,
-                resume=True,
-                progress=False,
-                time_limit=3.0,
-            )
-        )
+        run_eval(records_path=path, resume=True, time_limit=3.0)
 
 
 class Exploding(Controller):
@@ -150,15 +94,7 @@ class Exploding(Controller):
 def test_a_controller_raising_mid_episode_is_recorded_as_failed_and_the_run_continues(tmp_path):
     agents.register("test_exploding", Exploding, overwrite=True)
     path = tmp_path / "r.jsonl"
-    res = evaluate(
-        EvalConfig(
-            controllers=["test_exploding", "straight_chaser"],
-            scenarios=["gotoball_default"],
-            episodes=2,
-            records_path=path,
-            **FAST,
-        )
-    )
+    res = run_eval(controllers=["test_exploding", "straight_chaser"], episodes=2, records_path=path)
     failed = [r for r in res.records if r["status"] == "failed"]
     assert len(failed) == 2 and all("boom at step 10" in r["error"] for r in failed)
     assert all(r["status"] == "ok" for r in res.records if r["controller"] == "straight_chaser")
@@ -167,6 +103,35 @@ def test_a_controller_raising_mid_episode_is_recorded_as_failed_and_the_run_cont
     row = next(r for r in res.summary if r["controller"] == "test_exploding")
     assert row["failed"] == 2 and row["collisions"].n == 0
     assert "test_exploding" in format_table(res.summary)
+
+
+def _declared(typed_dict):
+    return typed_dict.__required_keys__, typed_dict.__required_keys__ | typed_dict.__optional_keys__
+
+
+def test_records_and_summary_rows_have_the_keys_their_types_declare(tmp_path):
+    from agents.evaluation import EpisodeRecord, SummaryRow
+    from agents.evaluation.summary import METRICS, SHIELD_KEYS
+
+    agents.register("test_exploding", Exploding, overwrite=True)
+    path = tmp_path / "r.jsonl"
+    controllers = ["test_exploding", "shield:straight_chaser"]
+    res = run_eval(controllers=controllers, scenarios=["gotoball_default", "crowd"], instances=1,
+                   time_limit=1.0, records_path=path)  # fmt: skip
+    required, allowed = _declared(EpisodeRecord)
+    _, on_file = read_records(path)
+    assert sorted(on_file, key=lambda r: (r["controller"], r["scenario"])) == res.records
+    for r in res.records:
+        assert required <= r.keys() <= allowed, r.keys() ^ allowed
+        assert "timing" in r and ("instance" in r) == (r["suite"] == "generalisation")
+        assert ("traceback" in r) == (r["status"] == "failed") == (r["metrics"] is None)
+        assert ("shield" in r) == (r["controller"] == "shield:straight_chaser")
+    required, allowed = _declared(SummaryRow)
+    assert set(allowed) == {"suite", "controller", "scenario", "episodes", "failed", *METRICS,
+                            *SHIELD_KEYS}  # fmt: skip
+    for row in res.summary:
+        shielded = row["controller"] == "shield:straight_chaser"
+        assert row.keys() == (required | set(SHIELD_KEYS) if shielded else required)
 
 
 def test_a_failed_episode_closes_the_env_it_drops_from_the_cache():
@@ -186,35 +151,23 @@ def test_a_failed_episode_closes_the_env_it_drops_from_the_cache():
 
 def test_unknown_controller_and_scenario_names_list_the_valid_ones():
     with pytest.raises(ValueError, match="davg_lmpc"):
-        evaluate(
-            EvalConfig(controllers=["davg_lmcp"], scenarios=["paper_fig10"], episodes=1, **FAST)
-        )
+        run_eval(controllers=["davg_lmcp"], scenarios=["paper_fig10"])
     with pytest.raises(ValueError, match="paper_fig10"):
-        evaluate(EvalConfig(controllers=["random"], scenarios=["paper_fig11"], episodes=1, **FAST))
+        run_eval(scenarios=["paper_fig11"])
     with pytest.raises(ValueError, match=r"no_model|not installed"):
-        evaluate(
-            EvalConfig(
-                controllers=["sb3:/nonexistent/no_model.zip"],
-                scenarios=["paper_fig10"],
-                episodes=1,
-                **FAST,
-            )
-        )
+        run_eval(controllers=["sb3:/nonexistent/no_model.zip"], scenarios=["paper_fig10"])
 
 
 OBSTACLE_SCENARIOS = ["paper_fig10", "start_inside_obstacle", "sudden_obstacle", "crowded_ball"]
 
 
 def test_baseline_has_fewer_collisions_than_the_straight_chaser_on_obstacle_scenarios():
-    res = evaluate(
-        EvalConfig(
-            controllers=["davg_lmpc", "straight_chaser"],
-            scenarios=OBSTACLE_SCENARIOS,
-            episodes=2,
-            base_seed=0,
-            time_limit=15.0,
-            progress=False,
-        )
+    res = run_eval(
+        controllers=["davg_lmpc", "straight_chaser"],
+        scenarios=OBSTACLE_SCENARIOS,
+        episodes=2,
+        base_seed=0,
+        time_limit=15.0,
     )
     assert all(r["status"] == "ok" for r in res.records)
     total = {

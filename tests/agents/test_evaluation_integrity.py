@@ -19,11 +19,11 @@ import pytest
 
 import agents
 from agents import Controller
-from agents.evaluation import EvalConfig, evaluate, read_records
+from agents.evaluation import read_records
 from agents.evaluation.checks import parse_record_pattern, safe_name
 from agents.evaluation.cli import main
+from tests.agents.eval_helpers import run_eval
 
-FAST = {"time_limit": 1.0, "progress": False}
 REPO = Path(__file__).resolve().parents[2]
 
 
@@ -46,52 +46,19 @@ def test_resume_refuses_a_records_file_without_a_valid_header(tmp_path, first):
     path.write_text(first + json.dumps(_record()) + "\n")
     before = path.read_text()
     with pytest.raises(ValueError, match="not a run header"):
-        evaluate(
-            EvalConfig(
-                controllers=["random"],
-                scenarios=["gotoball_default"],
-                episodes=1,
-                records_path=path,
-                resume=True,
-                **FAST,
-            )
-        )
+        run_eval(records_path=path, resume=True)
     assert path.read_text() == before
 
 
 def test_resume_compares_controller_kwargs_and_accepts_new_controllers(tmp_path):
     path = tmp_path / "r.jsonl"
     chaser = ("straight_chaser", {"heading_gain": 2.0})
-    evaluate(
-        EvalConfig(
-            controllers=[chaser],
-            scenarios=["gotoball_default"],
-            episodes=1,
-            records_path=path,
-            **FAST,
-        )
-    )
+    run_eval(controllers=[chaser], records_path=path)
     with pytest.raises(ValueError, match=r"controller 'straight_chaser' was run as .*2\.0"):
-        evaluate(
-            EvalConfig(
-                controllers=[("straight_chaser", {"heading_gain": 3.0})],
-                scenarios=["gotoball_default"],
-                episodes=1,
-                records_path=path,
-                resume=True,
-                **FAST,
-            )
+        run_eval(
+            controllers=[("straight_chaser", {"heading_gain": 3.0})], records_path=path, resume=True
         )
-    res = evaluate(
-        EvalConfig(
-            controllers=[chaser, "random"],
-            scenarios=["gotoball_default"],
-            episodes=1,
-            records_path=path,
-            resume=True,
-            **FAST,
-        )
-    )
+    res = run_eval(controllers=[chaser, "random"], records_path=path, resume=True)
     assert res.resumed == 1 and len(res.records) == 2
     header, _ = read_records(path)
     assert header["controllers"] == {
@@ -109,15 +76,7 @@ def test_controller_kwargs_are_checked_before_any_episode_runs(tmp_path):
     ]
     for spec, message in bad:
         with pytest.raises(ValueError, match=message):
-            evaluate(
-                EvalConfig(
-                    controllers=[spec],
-                    scenarios=["gotoball_default"],
-                    episodes=1,
-                    records_path=path,
-                    **FAST,
-                )
-            )
+            run_eval(controllers=[spec], records_path=path)
     assert not path.exists()
 
 
@@ -172,16 +131,7 @@ def test_bad_options_are_rejected_by_eval_config(tmp_path):
         ({"split": "tets"}, "Did you mean 'test'"),
     ]:
         with pytest.raises(ValueError, match=message):
-            evaluate(
-                EvalConfig(
-                    controllers=["random"],
-                    scenarios=["gotoball_default"],
-                    episodes=1,
-                    records_path=path,
-                    progress=False,
-                    **kw,
-                )
-            )
+            run_eval(records_path=path, **kw)
     assert not path.exists()
 
 
@@ -200,57 +150,23 @@ class Flaky(Controller):
 def test_failed_episodes_are_run_again_on_resume(tmp_path, monkeypatch):
     agents.register("test_flaky", Flaky, overwrite=True)
     path = tmp_path / "r.jsonl"
-    first = evaluate(
-        EvalConfig(
-            controllers=["test_flaky"],
-            scenarios=["gotoball_default"],
-            episodes=2,
-            records_path=path,
-            **FAST,
-        )
-    )
+    first = run_eval(controllers=["test_flaky"], episodes=2, records_path=path)
     assert [r["status"] for r in first.records] == ["failed", "failed"]
     monkeypatch.setitem(FLAKY, "fail", False)
-    again = evaluate(
-        EvalConfig(
-            controllers=["test_flaky"],
-            scenarios=["gotoball_default"],
-            episodes=2,
-            records_path=path,
-            resume=True,
-            **FAST,
-        )
-    )
+    again = run_eval(controllers=["test_flaky"], episodes=2, records_path=path, resume=True)
     assert again.resumed == 0
     assert [(r["episode"], r["status"]) for r in again.records] == [(0, "ok"), (1, "ok")]
     assert again.summary[0]["failed"] == 0
     _, recs = read_records(path)
     assert [r["status"] for r in recs] == ["failed", "failed", "ok", "ok"]
-    third = evaluate(
-        EvalConfig(
-            controllers=["test_flaky"],
-            scenarios=["gotoball_default"],
-            episodes=2,
-            records_path=path,
-            resume=True,
-            **FAST,
-        )
-    )
+    third = run_eval(controllers=["test_flaky"], episodes=2, records_path=path, resume=True)
     assert third.resumed == 2 and [r["status"] for r in third.records] == ["ok", "ok"]
     assert len(read_records(path)[1]) == 4
 
 
 def test_json_lines_that_are_not_records_are_skipped_with_a_warning(tmp_path):
     path = tmp_path / "r.jsonl"
-    evaluate(
-        EvalConfig(
-            controllers=["random"],
-            scenarios=["gotoball_default"],
-            episodes=1,
-            records_path=path,
-            **FAST,
-        )
-    )
+    run_eval(records_path=path)
     with path.open("a") as fh:
         fh.write("[1, 2]\n")
         fh.write('{"type": "episode"}\n')
@@ -262,16 +178,7 @@ def test_json_lines_that_are_not_records_are_skipped_with_a_warning(tmp_path):
     assert lines == [3, 4, 5, 6]
     assert header is not None and len(recs) == 1
     with pytest.warns(UserWarning, match="not an episode record"):
-        res = evaluate(
-            EvalConfig(
-                controllers=["random"],
-                scenarios=["gotoball_default"],
-                episodes=2,
-                records_path=path,
-                resume=True,
-                **FAST,
-            )
-        )
+        res = run_eval(episodes=2, records_path=path, resume=True)
     assert res.resumed == 1 and len(res.records) == 2
 
 
@@ -288,15 +195,11 @@ def test_record_patterns_split_from_the_right_and_video_names_are_safe(tmp_path)
     assert len(names) == 5 and all(re.fullmatch(r"[A-Za-z0-9._-]+", n) for n in names)
     label = "sb3:models/x:v1"
     videos = tmp_path / "v"
-    res = evaluate(
-        EvalConfig(
-            controllers=[(label, "random", {})],
-            scenarios=["gotoball_default"],
-            episodes=2,
-            record=[f"{label}:gotoball_default:1"],
-            video_dir=videos,
-            **FAST,
-        )
+    res = run_eval(
+        controllers=[(label, "random", {})],
+        episodes=2,
+        record=[f"{label}:gotoball_default:1"],
+        video_dir=videos,
     )
     [filmed] = [r for r in res.records if "video" in r]
     assert filmed["episode"] == 1
@@ -386,7 +289,5 @@ def test_killing_the_parent_leaves_no_worker_processes(tmp_path):
 def test_dict_valued_controller_kwargs_run(tmp_path):
     # Specs are cached by value: a dict in the kwargs (unhashable) must not fail the episode.
     spec = ("shield:straight_chaser", {"shield": {"margin": 0.15}})
-    res = evaluate(
-        EvalConfig(controllers=[spec], scenarios=["gotoball_default"], episodes=2, **FAST)
-    )
+    res = run_eval(controllers=[spec], episodes=2)
     assert [r["status"] for r in res.records] == ["ok", "ok"]

@@ -7,28 +7,21 @@ import json
 
 import pytest
 
-from agents.evaluation import EvalConfig, env_seed, evaluate, read_records, with_ball_known
+from agents.evaluation import env_seed, read_records, with_ball_known
 from agents.evaluation.cli import main
 from agents.evaluation.config import DEFAULT_SCENARIOS, build_parser, parse_config
 from agents.evaluation.episode import ControllerSpec, EpisodeRunner, EpisodeTask, RunSettings
 from agents.evaluation.suites import FILES, GENERALISATION, LIBRARY
 from soccer_env.scenarios.families import family_names, make_instance
+from tests.agents.eval_helpers import run_eval
 
-FAST = {"time_limit": 1.0, "progress": False}
 CHASER = ControllerSpec.parse("straight_chaser")
 
 
 def test_family_episodes_are_paired_instances_whose_seeds_depend_on_the_split():
     fams = ["open_field", "crowd"]
-    train = evaluate(
-        EvalConfig(
-            controllers=["straight_chaser", "random"],
-            scenarios=fams,
-            episodes=1,
-            instances=2,
-            split="train",
-            **FAST,
-        )
+    train = run_eval(
+        controllers=["straight_chaser", "random"], scenarios=fams, instances=2, split="train"
     )
     assert all(r["status"] == "ok" for r in train.records), [r["error"] for r in train.records]
     assert len(train.records) == 2 * 2 * 2
@@ -45,15 +38,8 @@ def test_family_episodes_are_paired_instances_whose_seeds_depend_on_the_split():
         for c in ("straight_chaser", "random")
     }
     assert seeds["straight_chaser"] == seeds["random"]  # paired across controllers
-    valid = evaluate(
-        EvalConfig(
-            controllers=["straight_chaser"],
-            scenarios=fams,
-            episodes=1,
-            instances=2,
-            split="validation",
-            **FAST,
-        )
+    valid = run_eval(
+        controllers=["straight_chaser"], scenarios=fams, instances=2, split="validation"
     )
     train_seeds = {r["env_seed"] for r in train.records}
     assert not train_seeds & {r["env_seed"] for r in valid.records}
@@ -63,20 +49,8 @@ def test_family_episodes_are_paired_instances_whose_seeds_depend_on_the_split():
 
 
 def test_library_env_seeds_do_not_depend_on_the_split():
-    a = evaluate(
-        EvalConfig(
-            controllers=["random"],
-            scenarios=["gotoball_default"],
-            episodes=2,
-            split="train",
-            **FAST,
-        )
-    )
-    b = evaluate(
-        EvalConfig(
-            controllers=["random"], scenarios=["gotoball_default"], episodes=2, split="test", **FAST
-        )
-    )
+    a = run_eval(episodes=2, split="train")
+    b = run_eval(episodes=2, split="test")
     assert [r["env_seed"] for r in a.records] == [r["env_seed"] for r in b.records]
     assert [r["env_seed"] for r in a.records] == [
         env_seed(0, "gotoball_default", e) for e in (0, 1)
@@ -159,25 +133,9 @@ def test_files_and_families_give_the_same_records_in_one_process_and_two_workers
     from agents.evaluation import comparable
 
     _scenario_toml(tmp_path / "c.toml", "my_c")
-    kw = {"instances": [3], "split": "test", "scenario_files": [tmp_path / "c.toml"], **FAST}
-    one = evaluate(
-        EvalConfig(
-            controllers=["random", "straight_chaser"],
-            scenarios=["inside"],
-            episodes=1,
-            workers=1,
-            **kw,
-        )
-    )
-    two = evaluate(
-        EvalConfig(
-            controllers=["random", "straight_chaser"],
-            scenarios=["inside"],
-            episodes=1,
-            workers=2,
-            **kw,
-        )
-    )
+    kw = {"instances": [3], "split": "test", "scenario_files": [tmp_path / "c.toml"]}
+    one = run_eval(["random", "straight_chaser"], ["inside"], workers=1, **kw)
+    two = run_eval(["random", "straight_chaser"], ["inside"], workers=2, **kw)
     assert one.suites == {GENERALISATION: ["inside"], FILES: ["my_c"]}
     assert [r["status"] for r in one.records] == ["ok"] * 4
     assert [comparable(r) for r in one.records] == [comparable(r) for r in two.records]
@@ -199,15 +157,7 @@ def test_scenario_file_errors_are_clear(tmp_path):
     ]
     for files, message in cases:
         with pytest.raises(ValueError, match=message):
-            evaluate(
-                EvalConfig(
-                    controllers=["random"],
-                    scenarios=["dup"],
-                    episodes=1,
-                    scenario_files=files,
-                    **FAST,
-                )
-            )
+            run_eval(scenarios=["dup"], scenario_files=files)
     path = tmp_path / "r.jsonl"
     for files, message in cases:
         args = ["--controllers", "random", "--no-progress", "--records", str(path)]
