@@ -54,3 +54,12 @@ def test_every_committed_model_runs_an_episode_in_the_evaluation():
 def test_committed_model_is_refused_by_another_observation_layout(model):
     with pytest.raises(ValueError, match="n_obs_bodies"):
         load_sb3_controller(model, env_kwargs={"n_obs_bodies": 4})
+
+
+@pytest.mark.parametrize("name", HEADLINE)
+def test_the_headline_model_is_its_algorithms_selected_seed(name):
+    saved = json.loads((MODELS / name / "config.json").read_text())
+    seed = MODELS.parent / saved["selected"]["copy_of"]
+    assert seed.name.startswith(f"{name}_gen_s")
+    for f in ("model.zip", "vecnormalize.pkl"):
+        assert (MODELS / name / f).read_bytes() == (seed / f).read_bytes()

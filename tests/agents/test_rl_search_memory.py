@@ -129,13 +129,13 @@ def test_search_bonus_pays_new_view_until_first_sight_and_only_in_training():
     env = make_single_env(cfg)
     assert isinstance(env, SearchMemoryWrapper) and env.bonus == 2.0
     plain = make_single_env(TrainConfig(scenario="rl_interceptor", search_memory=True))
-    obs, _ = env.reset(seed=3)
+    env.reset(seed=3)
     plain.reset(seed=3)
     total, turning = 0.0, np.array([0.0, 0.0, 1.0, 0.0], np.float32)  # turn on the spot
     for _ in range(200):
         was_searching = not env.memory.ever_seen
         seen_before = int(env.memory._seen.sum())
-        obs, reward, term, trunc, info = env.step(turning)
+        _, reward, term, trunc, info = env.step(turning)
         _, base, *_ = plain.step(turning)
         new = (int(env.memory._seen.sum()) - seen_before) / len(env.memory._seen)
         extra = info["rewards"].get("search", 0.0)
