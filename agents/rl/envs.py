@@ -21,7 +21,6 @@ Any other name is looked up in the env's scenario library (``soccer_env.scenario
 
 from __future__ import annotations
 
-import math
 import os
 from typing import Any
 
@@ -41,7 +40,7 @@ import soccer_env  # noqa: F401  (registers the Gymnasium ids)
 from agents.rl.config import TrainConfig
 from soccer_env.config import make_config
 from soccer_env.envs import observation as obs_layout
-from soccer_env.scenarios import HumanSpec, RobotSpec, Scenario, get_scenario
+from soccer_env.scenarios import HumanSpec, RobotSpec, Scenario, get_scenario, red_opponent
 
 #: version of the signature format below (bump when its fields change)
 SIGNATURE_VERSION = 1
@@ -57,17 +56,11 @@ TAIL_FIELDS = ("target_dx", "target_dy", "team", "time_left")
 _OWN_HALF = (-6.0, -2.0, -3.5, 3.5)
 _BALL_AHEAD = (-1.0, 5.0, -3.0, 3.0)
 _MIDFIELD = (-2.0, 2.0, -3.5, 3.5)
-_OPP_REGION = (-1.0, 5.0, -4.0, 4.0)
 PRESETS = ("rl_interceptor", "rl_chasers", "rl_crowd", "rl_mix")
 
 
 def _opponent(behaviour: str, tier: str, target: str = "blue_0") -> RobotSpec:
-    params: dict[str, Any] = {"tier": tier}
-    if behaviour in ("interceptor", "marker"):
-        params["target"] = target
-    return RobotSpec(
-        team="red", region=_OPP_REGION, heading=math.pi, behaviour=behaviour, params=params
-    )
+    return red_opponent(behaviour, tier, target)
 
 
 def preset_scenarios(name: str, opponent: str = "interceptor", tier: str = "medium") -> list:

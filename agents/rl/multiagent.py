@@ -18,7 +18,6 @@ SB3's ``evaluate_policy`` counts only real episodes.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -29,7 +28,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices, VecEnvS
 import soccer_env
 from agents.rl.config import TrainConfig
 from soccer_env.envs.parallel import SoccerParallelEnv
-from soccer_env.scenarios import HumanSpec, RobotSpec, Scenario, get_scenario
+from soccer_env.scenarios import HumanSpec, RobotSpec, Scenario, get_scenario, red_opponent
 
 
 def team_scenario(n_agents: int, opponent: str = "interceptor", tier: str = "medium") -> Scenario:
@@ -38,20 +37,7 @@ def team_scenario(n_agents: int, opponent: str = "interceptor", tier: str = "med
     if not 1 <= n_agents <= 5:
         raise ValueError(f"n_agents must be in [1, 5], got {n_agents!r}")
     blues = [RobotSpec(team="blue", region=(-6.0, -2.0, -3.5, 3.5)) for _ in range(n_agents)]
-    reds = []
-    for k in range(n_agents):
-        params: dict[str, Any] = {"tier": tier}
-        if opponent in ("interceptor", "marker"):
-            params["target"] = f"blue_{k}"
-        reds.append(
-            RobotSpec(
-                team="red",
-                region=(-1.0, 5.0, -4.0, 4.0),
-                heading=math.pi,
-                behaviour=opponent,
-                params=params,
-            )
-        )
+    reds = [red_opponent(opponent, tier, target=f"blue_{k}") for k in range(n_agents)]
     return Scenario(
         name=f"rl_team{n_agents}",
         robots=(*blues, *reds),

@@ -13,6 +13,7 @@ from soccer_env.scenarios.spec import (
     RobotSpec,
     Scenario,
     load_scenario,
+    red_opponent,
     sample_start,
     scenario_from_dict,
 )
@@ -26,6 +27,7 @@ __all__ = [
     "get_scenario",
     "load_scenario",
     "random_scenario",
+    "red_opponent",
     "register_scenario",
     "resolve_scenario",
     "sample_start",

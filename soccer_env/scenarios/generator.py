@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from soccer_env.scenarios.spec import HumanSpec, RobotSpec, Scenario
+from soccer_env.scenarios.spec import HumanSpec, RobotSpec, Scenario, red_opponent
 
 TIERS = ("easy", "medium", "hard")
 
@@ -49,18 +47,7 @@ def random_scenario(
     behaviours = ("ball_chaser", "interceptor")
     for _ in range(n_opp):
         b = behaviours[int(rng.integers(len(behaviours)))]
-        params = {"tier": tier, "speed_fraction": float(max(0.1, speed))}
-        if b == "interceptor":
-            params["target"] = "blue_0"
-        robots.append(
-            RobotSpec(
-                team="red",
-                region=(-1.0, 5.0, -4.0, 4.0),
-                heading=math.pi,
-                behaviour=b,
-                params=params,
-            )
-        )
+        robots.append(red_opponent(b, tier, speed_fraction=float(max(0.1, speed))))
     humans = []
     for _ in range(count - n_opp):
         pts = rng.uniform((-4.0, -4.0), (4.0, 4.0), size=(3, 2)).round(2).tolist()

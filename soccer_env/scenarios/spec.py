@@ -104,6 +104,20 @@ class RobotSpec:
         return self.behaviour == EXTERNAL
 
 
+OPPONENT_REGION = (-1.0, 5.0, -4.0, 4.0)  # m: the red side of midfield, beside the ball's region
+
+
+def red_opponent(behaviour: str, tier: str, target: str = "blue_0", **params: Any) -> RobotSpec:
+    """A scripted red robot starting anywhere in :data:`OPPONENT_REGION`, facing the blue goal;
+    an interceptor or marker aims at ``target``; ``params`` are further behaviour parameters."""
+    table: dict[str, Any] = {"tier": tier, **params}
+    if behaviour in ("interceptor", "marker"):
+        table["target"] = target
+    return RobotSpec(
+        team="red", region=OPPONENT_REGION, heading=math.pi, behaviour=behaviour, params=table
+    )
+
+
 @dataclass(frozen=True)
 class HumanSpec:
     """A referee, handler or static obstacle: a moving (or standing) disc."""
