@@ -293,14 +293,19 @@ WALL_RADIUS = 1000.0
 
 
 def wall_rows(
-    position: np.ndarray, half_extents: tuple[float, float], clearance: float, reach: float
+    position: np.ndarray,
+    half_extents: tuple[float, float],
+    clearance: float,
+    reach: float,
+    *,
+    no_closer: bool = True,
 ) -> np.ndarray:
     """Keep-out circles ``(k, 3)`` for the walls of the area ``|x| <= hx, |y| <= hy`` nearer than
     ``reach`` [m] to ``position``: each a circle of radius ``WALL_RADIUS + clearance`` centred on
     the robot's perpendicular to the wall, so its tangent plane is the wall moved in by
-    ``clearance`` [m]. A robot already within ``clearance`` of a wall gets the row "no closer"
-    (the radius shrunk to its distance), which keeps the row feasible
-    (``BaselineConfig.walls``)."""
+    ``clearance`` [m]. With ``no_closer`` a robot already within ``clearance`` of a wall gets
+    the row "no closer" (the radius shrunk to its distance), which keeps the row feasible
+    (``BaselineConfig.walls``); without it (the shield's backup) the full clearance."""
     hx, hy = half_extents
     x, y = float(position[0]), float(position[1])
     big = WALL_RADIUS
@@ -310,5 +315,9 @@ def wall_rows(
         (x, hy + big, hy - y),
         (x, -hy - big, y + hy),
     ]
-    out = [(cx, cy, big + min(clearance, max(gap, 0.0))) for cx, cy, gap in rows if gap < reach]
+
+    def radius(gap: float) -> float:
+        return big + (min(clearance, max(gap, 0.0)) if no_closer else clearance)
+
+    out = [(cx, cy, radius(gap)) for cx, cy, gap in rows if gap < reach]
     return np.array(out, dtype=float).reshape(-1, 3)

@@ -42,29 +42,3 @@ def tangent_points(x0: np.ndarray, x_nominal: np.ndarray) -> np.ndarray:
     out = np.array(x_nominal, dtype=float)
     out[:, :2] = x0[:2]
     return out
-
-
-WALL_RADIUS = 1000.0  # m: a wall as a circle this large (its sag 3 m along the wall: 4.5 mm)
-
-
-def wall_circles(
-    position: np.ndarray, half_extents: tuple[float, float], clearance: float, reach: float
-) -> np.ndarray:
-    """Keep-out circles ``(k, 3)`` standing for the walls of the area ``|x| <= hx, |y| <= hy``
-    within ``reach`` of ``position``; the robot's centre must stay ``clearance`` inside.
-
-    Each circle's centre lies on the robot's perpendicular to the wall, so its tangent plane
-    facing the robot (:func:`tangent_points`) is exactly the wall's line moved in by
-    ``clearance``.
-    """
-    hx, hy = half_extents
-    x, y = float(position[0]), float(position[1])
-    big = WALL_RADIUS
-    rows = [
-        (hx + big, y, hx - x),
-        (-hx - big, y, x + hx),
-        (x, hy + big, hy - y),
-        (x, -hy - big, y + hy),
-    ]
-    out = [(cx, cy, big + clearance) for cx, cy, gap in rows if gap < reach]
-    return np.array(out, dtype=float).reshape(-1, 3)

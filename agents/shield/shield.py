@@ -23,8 +23,8 @@ import numpy as np
 from agents.base import Controller
 from agents.baseline.actions import ActionMapper
 from agents.baseline.goal import camera_of
-from agents.baseline.obstacles import ObstacleConverter, ObstacleMemory
-from agents.shield.backup import WALL_RADIUS, braking, min_clearance, wall_circles
+from agents.baseline.obstacles import WALL_RADIUS, ObstacleConverter, ObstacleMemory, wall_rows
+from agents.shield.backup import braking, min_clearance
 from agents.shield.config import ShieldConfig
 from agents.shield.filter_qp import FilterQP, reachable_bounds
 from planners.mpc import MPCConfig
@@ -188,7 +188,7 @@ class SafetyShield(Controller):
             keep_out[:, 2] += cfg.moving_inflation * np.minimum(self._obstacles.speeds, 2.0)
         if cfg.walls is not None:
             clearance = self._mapper.robot.radius + cfg.wall_margin
-            walls = wall_circles(pose, cfg.walls, clearance, cfg.wall_range)
+            walls = wall_rows(pose, cfg.walls, clearance, cfg.wall_range, no_closer=False)
             # Already inside a wall's margin: "get no closer", which keeps the row feasible
             # (slack-relaxed, the robot rubbed along the wall). A wall's distance moves only
             # with the slowly drifting pose estimate, not with per-tick detection noise, so
