@@ -11,8 +11,9 @@ Usage::
 
 from agents.baseline.actions import ActionMapper, robot_config_from_info
 from agents.baseline.config import MPC_KINDS, OLD_BASELINE, REPLAN_POLICIES, BaselineConfig
-from agents.baseline.controller import ControllerStats, DAVGMPCController
+from agents.baseline.controller import DAVGMPCController
 from agents.baseline.obstacles import ObstacleConverter, ObstacleMemory
+from agents.baseline.stats import ControllerStats
 
 __all__ = [
     "MPC_KINDS",

@@ -45,7 +45,6 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -63,48 +62,17 @@ from agents.baseline.obstacles import (
 )
 from agents.baseline.reference import robot_trajectory, timed_reference, turn_reference
 from agents.baseline.replan import MIN_FIRST_SEGMENT, held_path, kept_path, trim_start
+from agents.baseline.stats import ControllerStats
 from planners.davg import DAVGPlanner
 from planners.mpc import LinearMPC, MPCSolution, NonlinearMPC
 
-__all__ = ["ControllerStats", "DAVGMPCController"]
-
-STAGES = ("obstacles", "davg", "trajectory", "mpc", "total")
+__all__ = ["DAVGMPCController"]
 
 # Fig. 13's colours: red for the new path, blue for the old one; the MPC horizon in yellow.
 NEW_PATH = (230, 40, 40)
 OLD_PATH = (60, 110, 255)
 HORIZON = (255, 220, 0)
 KEEP_OUT = (255, 140, 0)
-
-
-@dataclass
-class ControllerStats:
-    """Per-episode counters (deterministic) and stage timings (wall clock) of the baseline."""
-
-    ticks: int = 0
-    replans: int = 0
-    searching: int = 0  # ticks spent searching for a ball not in view (or never seen: pattern)
-    mpc_failures: int = 0
-    errors: int = 0  # exceptions caught in act (fallback used)
-    last_error: str | None = None
-    planner_status: dict[str, int] = field(default_factory=dict)
-    time_s: dict[str, float] = field(default_factory=lambda: dict.fromkeys(STAGES, 0.0))
-    timed_ticks: int = 0  # ticks that ran the whole pipeline
-
-    def counts(self) -> dict[str, Any]:
-        return {
-            "ticks": self.ticks,
-            "replans": self.replans,
-            "searching": self.searching,
-            "mpc_failures": self.mpc_failures,
-            "errors": self.errors,
-            "last_error": self.last_error,
-            "planner_status": dict(sorted(self.planner_status.items())),
-        }
-
-    def mean_ms(self) -> dict[str, float]:
-        n = max(1, self.timed_ticks)
-        return {k: 1e3 * v / n for k, v in self.time_s.items()}
 
 
 class DAVGMPCController(Controller):
