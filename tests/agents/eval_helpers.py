@@ -1,6 +1,7 @@
 """Shared by the evaluation tests: :func:`run_eval`, ``evaluate(EvalConfig(...))`` with the
 defaults those tests share (one short episode of ``random`` on ``gotoball_default``, no progress
-bar), so that each call names only what its test is about."""
+bar), so that each call names only what its test is about; :func:`family_episode`, one episode of a
+controller on a generalisation family instance."""
 
 from __future__ import annotations
 
@@ -30,3 +31,29 @@ def run_eval(
             **options,
         )
     )
+
+
+def family_episode(ctrl: Any, family: str, index: int, perception: str = "default") -> dict:
+    """One episode of ``ctrl`` on ``train`` instance ``index`` of ``family`` (env and controller
+    seeded with ``index``, structured info); the env's episode metrics."""
+    import gymnasium
+
+    import soccer_env  # noqa: F401  (registers the envs)
+    from soccer_env.scenarios.families import make_instance
+
+    env = gymnasium.make(
+        "soccer_env/GoToBall-v0",
+        scenario=make_instance(family, "train", index),
+        perception=perception,
+        disable_env_checker=True,
+        info_mode="full",
+    )
+    obs, info = env.reset(seed=index)
+    ctrl.reset(index, info)
+    while True:
+        obs, _, term, trunc, info = env.step(ctrl.act(obs, info))
+        if term or trunc:
+            break
+    metrics = env.unwrapped.episode_metrics()
+    env.close()
+    return metrics

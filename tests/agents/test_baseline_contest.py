@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import math
 
-import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -17,7 +16,7 @@ from agents.baseline.ball_track import BallTrack
 from agents.baseline.free_side import free_side_goal
 from agents.baseline.replan import held_path
 from planners.davg import DAVGPlanner
-from soccer_env.scenarios.families import make_instance
+from tests.agents.eval_helpers import family_episode
 from tests.agents.test_baseline import ROBOT, make_info
 
 REACH = 0.46  # m: robot 0.3 + ball 0.11 + gap 0.05
@@ -217,23 +216,7 @@ BEFORE = {
 
 
 def _episode(kwargs: dict, index: int) -> dict:
-    env = gym.make(
-        "soccer_env/GoToBall-v0",
-        scenario=make_instance("contested_ball", "train", index),
-        perception="default",
-        info_mode="full",
-        disable_env_checker=True,
-    )
-    ctrl = agents.make("davg_lmpc", **kwargs)
-    obs, info = env.reset(seed=index)
-    ctrl.reset(index, info)
-    while True:
-        obs, _, term, trunc, info = env.step(ctrl.act(obs, info))
-        if term or trunc:
-            break
-    metrics = env.unwrapped.episode_metrics()
-    env.close()
-    return metrics
+    return family_episode(agents.make("davg_lmpc", **kwargs), "contested_ball", index)
 
 
 def test_a_contested_ball_the_old_baseline_collided_at_is_reached_without_contact():

@@ -5,33 +5,18 @@ from __future__ import annotations
 
 import statistics
 
-import gymnasium as gym
 import pytest
 
 import agents
 import soccer_env  # noqa: F401  (registers the envs)
 from planners.trajectory import TrajectoryConfig
-from soccer_env.scenarios.families import make_instance
+from tests.agents.eval_helpers import family_episode
 
 INSTANCES = range(8)  # open_field train
 
 
 def _time_to_ball(ctrl, index: int, perception: str) -> tuple[float, int]:
-    env = gym.make(
-        "soccer_env/GoToBall-v0",
-        scenario=make_instance("open_field", "train", index),
-        perception=perception,
-        disable_env_checker=True,
-        info_mode="full",
-    )
-    obs, info = env.reset(seed=index)
-    ctrl.reset(index, info)
-    while True:
-        obs, _, term, trunc, info = env.step(ctrl.act(obs, info))
-        if term or trunc:
-            break
-    env.close()
-    m = info["episode_metrics"]
+    m = family_episode(ctrl, "open_field", index, perception)
     return (m["time_to_ball"] if m["time_to_ball"] is not None else 40.0), m["collisions"]
 
 
