@@ -89,7 +89,11 @@ class TrainConfig:
     curriculum: str | None = _f(None, "curriculum preset (tiers | noise | full) or None")
     multiagent: bool = _f(False, "parameter sharing over the parallel env (several blue robots)")
     n_agents: int = _f(2, "multiagent: blue robots sharing the policy")
-    out_dir: str = _f("models/gotoball_ppo", "where the final model, stats and config go")
+    out_dir: str = _f(
+        "runs/gotoball_ppo/model",
+        "where the final model, stats and config go (a folder under models/ to commit it; a "
+        "curated headline model's folder is refused)",
+    )
     log_dir: str = _f("runs/gotoball_ppo", "checkpoints, TensorBoard logs, eval logs")
     resume: bool = _f(False, "continue from the last checkpoint in log_dir (keeps the step count)")
     progress_bar: bool = _f(True, "show a progress bar (tqdm/rich)")

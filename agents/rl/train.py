@@ -153,10 +153,29 @@ def write_config(path: Path, cfg: TrainConfig, **extra: Any) -> None:
     path.write_text(json.dumps(data, indent=2, default=float) + "\n")
 
 
+def refuse_curated(out_dir: Path) -> None:
+    """Refuse to write into a curated model folder (its ``config.json`` has a ``selected`` entry:
+    a headline model chosen on validation and committed as a copy of one seed)."""
+    cfg_path = out_dir / CONFIG_FILE
+    if not cfg_path.is_file():
+        return
+    try:
+        selected = json.loads(cfg_path.read_text()).get("selected")
+    except (json.JSONDecodeError, AttributeError):
+        return
+    if selected is not None:
+        raise ValueError(
+            f"out_dir {out_dir} holds a curated model ({cfg_path} has a 'selected' entry: a copy "
+            f"of {selected.get('copy_of', '?') if isinstance(selected, dict) else selected}); "
+            "training or exporting there would overwrite it: pass another --out-dir"
+        )
+
+
 def train(cfg: TrainConfig, extra_callbacks: list[BaseCallback] | None = None) -> TrainResult:
     """Train (or resume) an agent as configured and export it to ``cfg.out_dir``."""
     torch.set_num_threads(1)  # the machine is shared; one core per training process
     out, log = Path(cfg.out_dir), Path(cfg.log_dir)
+    refuse_curated(out)
     for d in (out, log / "checkpoints", log / "eval", log / "tb"):
         d.mkdir(parents=True, exist_ok=True)
     write_config(log / CONFIG_FILE, cfg, status="training")
@@ -269,6 +288,7 @@ def export_best(log_dir: str | Path, out_dir: str | Path) -> int:
     """Replace ``out_dir``'s model and stats by the best evaluation's (saved together by
     :class:`SaveBestWithStats`); returns that model's timesteps."""
     best, out = Path(log_dir) / "best", Path(out_dir)
+    refuse_curated(out)
     if not (best / MODEL_FILE).exists():
         raise FileNotFoundError(f"no best model under {best}")
     shutil.copy(best / MODEL_FILE, out / MODEL_FILE)

@@ -210,3 +210,29 @@ def test_sac_resume_without_buffer_warns(tmp_path):
     train(cfg)
     with pytest.warns(UserWarning, match="without its replay buffer"):
         train(cfg.replace(resume=True, total_timesteps=1280))
+
+
+def test_a_curated_headline_folder_is_never_overwritten(tmp_path):
+    """The headline models are curated copies of a selected seed (``selected`` in config.json):
+    training or exporting into such a folder is refused before anything is written."""
+    from agents.rl.train import export_best
+
+    out = tmp_path / "headline"
+    out.mkdir()
+    saved = {"algo": "ppo", "selected": {"copy_of": "models/gotoball_ppo_gen_s0"}}
+    (out / "config.json").write_text(json.dumps(saved))
+    (out / "model.zip").write_bytes(b"curated")
+    cfg = TrainConfig(
+        **{**TINY, "total_timesteps": 256}, out_dir=str(out), log_dir=str(tmp_path / "log")
+    )
+    with pytest.raises(ValueError, match=r"headline.*curated.*gotoball_ppo_gen_s0.*--out-dir"):
+        train(cfg)
+    with pytest.raises(ValueError, match="curated"):
+        export_best(tmp_path / "log", out)
+    assert (out / "model.zip").read_bytes() == b"curated"
+    assert json.loads((out / "config.json").read_text()) == saved
+    assert not (tmp_path / "log").exists()  # refused before the log folder was made
+
+
+def test_the_default_out_dir_is_outside_the_committed_models():
+    assert not TrainConfig().out_dir.startswith("models/")
