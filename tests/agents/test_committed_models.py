@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 
 import pytest
@@ -60,6 +61,6 @@ def test_committed_model_is_refused_by_another_observation_layout(model):
 def test_the_headline_model_is_its_algorithms_selected_seed(name):
     saved = json.loads((MODELS / name / "config.json").read_text())
     seed = MODELS.parent / saved["selected"]["copy_of"]
-    assert seed.name.startswith(f"{name}_gen_s")
+    assert re.fullmatch(rf"{name}_(sb_)?gen_s\d", seed.name), seed.name  # a trained seed
     for f in ("model.zip", "vecnormalize.pkl"):
         assert (MODELS / name / f).read_bytes() == (seed / f).read_bytes()
