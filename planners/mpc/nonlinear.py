@@ -9,14 +9,20 @@ import numpy as np
 
 from planners.models import rollout
 from planners.mpc.config import MPCConfig, MPCSolution, MPCStatus
+from planners.mpc.hessian import SplitLagrangianHessian
 from planners.mpc.linear import LinearMPC
-from planners.mpc.nlp import Iterate, LagrangianHessian, NLPTerms
+from planners.mpc.nlp import Iterate, NLPTerms
 from planners.mpc.sqp import MARGIN, SQPSteps
 
 _ACTIVE = 1e-3  # m^2: a collision row within this of its bound counts as active (more starts)
 _BETTER = 1e-9  # relative cost decrease for a later start to replace the best one
 _CONTINUES = 0.1  # m (and rad for the heading of x0): a tick within this of the previous one's
 # shifted data continues it, and its warm start suffices (see _continues)
+_RESERVE = 0.1  # share of time_budget kept for the wrap-up (rollout, cost) and clock jitter
+_LATER_START_ITERS = 15  # SQP iterations of a start after the first (also <= sqp_max_iter): on
+# the benchmark's cold instances, a later start still unconverged after 15 iterations did not
+# change the share within 1e-3 of IPOPT (97.5 %) while its iterations made the slowest solves
+# (CPU p99 -24 %, docs/performance.md)
 
 
 _Result = tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray | None, MPCStatus]
@@ -44,7 +50,8 @@ class NonlinearMPC(SQPSteps):
     ``sqp_exact_hessian=False``): the cost Hessian plus the curvature of the collision rows
     (``-2 lambda_kj I`` on the positions) and of the dynamics (``theta_k``/``u_k`` terms). If a
     6x6 block has an eigenvalue below ``_EIG_FLOOR``, its eigenvalues are clipped there, so the
-    QP stays convex; should OSQP fail on such a QP, the tick continues with Gauss-Newton. Where
+    QP stays convex (by sub-blocks when the cost allows, :mod:`planners.mpc.hessian`); should
+    OSQP fail on such a QP, the tick continues with Gauss-Newton. Where
     the exact Hessian is used the SQP converges superlinearly. In step form, OSQP's relative
     tolerances apply to a gradient that goes to zero, so the QPs get more accurate as the SQP
     converges. The full step is taken when it decreases the l1 merit
@@ -71,13 +78,16 @@ class NonlinearMPC(SQPSteps):
     optimum of the obstacle-free problem, a lower bound) or when the tick continues the previous
     one (``x0`` where predicted, reference and obstacles shifted by a step, within 0.1 m / rad:
     the previous tick's best, shifted, is the start; a tick that does not continue tries its
-    warm start last). Starts share ``sqp_iter_budget`` SQP iterations.
+    warm start last). Starts share ``sqp_iter_budget`` SQP iterations; a start after the first
+    gets at most 15 (``_LATER_START_ITERS``).
 
     Time budget (``time_budget``, s, wall clock; None by default so that results do not depend on
-    the machine's load): no iteration or start is begun that would end, at twice the mean
-    iteration time so far, after the deadline, and OSQP gets the time left as its
-    ``time_limit``. The best result so far is returned; status TIME_LIMIT when that iterate was
-    itself cut short (a converged start keeps SOLVED).
+    the machine's load): the deadline is 90 % of the budget (the rest for the wrap-up and clock
+    jitter); no iteration or start is begun that would end, at twice the mean iteration time so
+    far, after it, OSQP gets the time left as its ``time_limit`` (except on the solve's first QP,
+    without which only the fallback is left), and a line search that reaches it keeps the last
+    accepted iterate. The best result so far is returned; status TIME_LIMIT
+    when that iterate was itself cut short (a converged start keeps SOLVED).
 
     Real-time mode (``config.real_time``): one full SQP step per tick from the previous solution
     and multipliers shifted by one step (real-time iteration); status SOLVED whenever that QP
@@ -99,7 +109,7 @@ class NonlinearMPC(SQPSteps):
         self._prev_y: np.ndarray | None = None
         self._prev_tick: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._nlp = NLPTerms(lay, cfg.dt, self._a_data, self._umin, self._umax)
-        self._hess = LagrangianHessian(lay)
+        self._hess = SplitLagrangianHessian(lay)
         self._its = (Iterate(n, m), Iterate(n, m))  # current and trial point, swapped
         # The "lmpc" start: the convex LMPC of section III-A on the same tick (its own OSQP).
         self._lmpc = LinearMPC(cfg) if "lmpc" in cfg.sqp_starts and not cfg.real_time else None
@@ -127,7 +137,8 @@ class NonlinearMPC(SQPSteps):
         slots, idx = self._slots(x0, obs)
         self._set_cost(xr)
         nlp.set_slots(slots, idx.size)
-        deadline = math.inf if cfg.time_budget is None else t0 + cfg.time_budget
+        budget = cfg.time_budget
+        deadline = math.inf if budget is None else t0 + (1.0 - _RESERVE) * budget
         warm = cfg.warm_start and self._prev_u is not None
         explore = not (warm and self._continues(x0, xr, obs))
         if cfg.real_time:
@@ -150,7 +161,8 @@ class NonlinearMPC(SQPSteps):
                 break  # no budget for an iteration more; the best keeps its status
             tried.append(u_init)
             y_init = self._prev_y if name == "warm" else None
-            run = self._sqp(x0, u_init, y_init, max(left, 1), deadline, ran == 0)
+            cap = left if ran == 0 else min(left, _LATER_START_ITERS)
+            run = self._sqp(x0, u_init, y_init, max(cap, 1), deadline, ran == 0)
             ran += 1
             if run is None:
                 continue  # the first QP of this start failed

@@ -113,7 +113,9 @@ class SQPSteps(CfMPCBase):
             # benchmark's cold instances: 2.4x fewer ADMM iterations, same optima. With a
             # time budget, OSQP stops at the deadline too.
             eps = min(_EPS_LOOSE, max(eps_tight, _pow10(1e-2 * res)))
-            self._qp.set_limits(eps, None if deadline == math.inf else deadline - now)
+            # The first QP of a solve gets no OSQP time limit: cut, it leaves only the fallback.
+            unlimited = deadline == math.inf or (first and it == 1)
+            self._qp.set_limits(eps, None if unlimited else deadline - now)
             dz, y_qp, inaccurate = self._step_qp(cur, y, grad, newton)
             if dz is None and newton and y is not None and time.perf_counter() < deadline:
                 # A convexified Newton QP can be badly conditioned for OSQP: retry this one,
@@ -139,9 +141,12 @@ class SQPSteps(CfMPCBase):
                 cur.z += dz
                 status = MPCStatus.INACCURATE if inaccurate else MPCStatus.SOLVED
                 break
-            cur, trial, mu, j_val, viol, pz = self._line_search(
-                cur, trial, dz, grad, y, mu, j_val, viol
+            cur, trial, mu, j_val, viol, pz, accepted = self._line_search(
+                cur, trial, dz, grad, y, mu, j_val, viol, pz, deadline
             )
+            if not accepted:
+                status = MPCStatus.TIME_LIMIT  # backtracking reached the deadline
+                break
             if float(np.abs(dz).max()) <= cfg.sqp_tol:
                 status = MPCStatus.INACCURATE if inaccurate else MPCStatus.SOLVED
                 break
@@ -172,14 +177,18 @@ class SQPSteps(CfMPCBase):
         mu: float,
         j_val: float,
         viol: float,
-    ) -> tuple[Iterate, Iterate, float, float, float, np.ndarray]:
+        pz_cur: np.ndarray,
+        deadline: float = math.inf,
+    ) -> tuple[Iterate, Iterate, float, float, float, np.ndarray, bool]:
         """Backtracking on the l1 merit ``J + mu * violation``; ``mu`` grows past the QP
         multipliers. ``(j_val, viol)`` are J and the violation at ``cur``. The full step is
         taken when it decreases the merit enough (the usual case), or J while the l1 violation
         stays at most ``max(violation at cur, sqp_kkt_tol)`` (a filter-like rule against the
         Maratos effect). Each trial point is linearised, which gives its violation, so the
         accepted point's linearisation serves the next iteration.
-        Returns (accepted point, the other buffer, ``mu``, J, violation, ``P z``).
+        A backtracking step that ends past ``deadline`` stops the search: the step is rejected
+        (``cur`` returned, its linearisation overwritten by the trial's; the SQP stops there).
+        Returns (accepted point, the other buffer, ``mu``, J, violation, ``P z``, accepted).
         """
         mu = max(mu, 1.5 * float(np.abs(y[: self._lay.r_ub]).max(initial=0.0)))
         phi0 = j_val + mu * viol
@@ -199,5 +208,7 @@ class SQPSteps(CfMPCBase):
             feasible = at_viol <= max(viol, self.config.sqp_kkt_tol)
             if feasible and at_j <= j_val + _ARMIJO * alpha * gdz:
                 break
+            if deadline != math.inf and time.perf_counter() >= deadline:
+                return cur, trial, mu, j_val, viol, pz_cur, False
             alpha *= 0.5
-        return trial, cur, mu, at_j, at_viol, pz
+        return trial, cur, mu, at_j, at_viol, pz, True

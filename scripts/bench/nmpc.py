@@ -11,14 +11,16 @@ the reference ("near") or anywhere within 2 m / 3 rad of it ("far", the stress s
   lower), the worst cost ratio, solve-time percentiles (ms) and mean SQP iterations;
 * quality, warm: one solver over all instances, so each is warm-started from an unrelated
   previous solve (a re-planned reference, a teleported robot);
-* stress: "far" instances, warm, with ``time_budget`` = 50 ms: percentiles, the share over the
-  budget and the worst time;
+* stress: "far" instances, warm, with ``time_budget`` = 50 ms (``--stress-budget``):
+  percentiles, the share over the budget (wall clock, what the solver sees) and the worst time;
 * closed loop: the Table II sequence of ``scripts.bench.mpc`` (N = 10), median ms per tick
   against IPOPT warm-started with primal and dual (same tolerance class), as a ratio (the least
   of three interleaved passes).
 
 Each row is printed for the default configuration and for the previous default (one start: the
-warm start, else the reference; 30 SQP iterations), in the same run.
+warm start, else the reference; 30 SQP iterations), in the same run. ``--clock cpu`` times each
+solve by the calling thread's CPU time (IPOPT included: it runs in the calling thread): on a
+shared machine the wall clock mostly measures the time spent descheduled.
 """
 
 from __future__ import annotations
@@ -66,9 +68,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--stress", type=int, default=300, help="far instances in the stress row")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--ticks", type=int, default=60, help="closed-loop ticks (N = 10)")
+    parser.add_argument(
+        "--stress-budget", type=float, default=0.05, help="time_budget of the stress row [s]"
+    )
+    parser.add_argument(
+        "--clock",
+        choices=("wall", "cpu"),
+        default="wall",
+        help="wall: perf_counter; cpu: this thread's CPU time (thread_time), steadier on a "
+        "loaded machine since time spent descheduled is not counted",
+    )
 
 
-def _ipopt_costs(cfg: MPCConfig, problems: list) -> tuple[np.ndarray, np.ndarray]:
+CLOCKS = {"wall": time.perf_counter, "cpu": time.thread_time}
+
+
+def _ipopt_costs(
+    cfg: MPCConfig, problems: list, clock=time.perf_counter
+) -> tuple[np.ndarray, np.ndarray]:
     """IPOPT from the reference (cold) on each problem: costs and times."""
     routes: dict[int, IpoptNMPC] = {}
     costs, times = [], []
@@ -77,23 +94,28 @@ def _ipopt_costs(cfg: MPCConfig, problems: list) -> tuple[np.ndarray, np.ndarray
         if k not in routes:
             routes[k] = IpoptNMPC(cfg, k)
         routes[k].prev_u = None
-        t0 = time.perf_counter()
+        t0 = clock()
         costs.append(routes[k].solve(*p))
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return np.array(costs), np.array(times)
 
 
-def _ours(cfg: MPCConfig, problems: list, cold: bool) -> tuple[np.ndarray, ...]:
+def _ours(
+    cfg: MPCConfig, problems: list, cold: bool, clock=time.perf_counter
+) -> tuple[np.ndarray, ...]:
+    """(costs, times by ``clock``, SQP iterations, wall-clock solve times)."""
     mpc = NonlinearMPC(cfg)
-    costs, times, its = [], [], []
+    costs, times, its, walls = [], [], [], []
     for p in problems:
         if cold:
             mpc.reset()
+        t0 = clock()
         sol = mpc.solve(*p)
+        times.append(clock() - t0)
         costs.append(sol.cost)
-        times.append(sol.solve_time)
+        walls.append(sol.solve_time)
         its.append(sol.iterations)
-    return np.array(costs), np.array(times), np.array(its)
+    return np.array(costs), np.array(times), np.array(its), np.array(walls)
 
 
 def _row(name: str, ratio: np.ndarray, times: np.ndarray, its: np.ndarray | None = None) -> None:
@@ -108,27 +130,35 @@ def run(args: argparse.Namespace) -> None:
     rng = np.random.default_rng(args.seed)
     near = [random_instance(rng) for _ in range(args.instances)]
     far = [random_instance(rng, far=True) for _ in range(args.stress)]
-    c_ip, t_ip = _ipopt_costs(base, near)
+    clock_name = getattr(args, "clock", "wall")
+    clock = CLOCKS[clock_name]
+    budget = float(getattr(args, "stress_budget", 0.05))
+    c_ip, t_ip = _ipopt_costs(base, near, clock)
     head = f"  {'':<22}{'<=1e-3':>6} {'<=5%':>6} {'worst':>6}  {'p50':>7} {'p90':>7} {'p99':>7}"
     print(
         f"NMPC vs CasADi+IPOPT from the reference, {args.instances} random instances (N = 10, "
         "1-3 circles near the reference): share within 1e-3 / 5 % of IPOPT's cost, worst cost "
-        "ratio, ms per solve (p50 p90 p99 max), mean SQP iterations"
+        f"ratio, ms per solve (p50 p90 p99 max; clock={clock_name}), mean SQP iterations"
     )
     print(head + f" {'max':>7} {'SQP it':>6}")
     _row("IPOPT (reference)", np.ones(len(near)), t_ip)
     for label, cold in (("cold", True), ("warm, unrelated", False)):
         for name, kw in CONFIGS.items():
-            c, t, its = _ours(MPCConfig(max_obstacles=4, **kw), near, cold)
+            c, t, its, _ = _ours(MPCConfig(max_obstacles=4, **kw), near, cold, clock)
             _row(f"{label}: {name}"[:22], c / c_ip, t, its)
-    print(f"stress: {args.stress} far instances (start within 2 m / 3 rad), warm, 50 ms budget")
+    ms = budget * 1e3
+    print(
+        f"stress: {args.stress} far instances (start within 2 m / 3 rad), warm, {ms:g} ms "
+        f"budget (clock={clock_name}; over budget: by the wall clock)"
+    )
     for name, kw in CONFIGS.items():
-        c, t, its = _ours(MPCConfig(max_obstacles=4, time_budget=0.05, **kw), far, False)
-        over = float(np.mean(t > 0.05))
+        cfg = MPCConfig(max_obstacles=4, time_budget=budget, **kw)
+        c, t, its, wall = _ours(cfg, far, False, clock)
+        over = float(np.mean(wall > budget))
         p50, p99, worst = np.percentile(t, [50, 99, 100]) * 1e3
         print(
             f"  {name:<22} p50 {p50:6.2f}  p99 {p99:6.2f}  max {worst:6.2f} ms, "
-            f"{over:5.1%} over 50 ms, {its.mean():5.1f} SQP iterations"
+            f"{over:5.1%} over {ms:g} ms, {its.mean():5.1f} SQP iterations"
         )
     n = 10
     problems = scenario(n, args.ticks, MPCConfig(horizon=n, max_obstacles=2))
@@ -136,22 +166,22 @@ def run(args: argparse.Namespace) -> None:
     med: dict[str, float] = {}
     for _ in range(3):
         ip = IpoptNMPC(MPCConfig(horizon=n, max_obstacles=2), 2, tol=2e-4, warm_duals=True)
-        t_ip = float(np.median([_timed(ip.solve, p) for p in problems]))
+        t_ip = float(np.median([_timed(ip.solve, p, clock) for p in problems]))
         med["IPOPT"] = min(med.get("IPOPT", np.inf), t_ip)
         for name, kw in CONFIGS.items():
             mpc = NonlinearMPC(MPCConfig(horizon=n, max_obstacles=2, **kw))
-            t = float(np.median(time_ours(mpc, problems)[0]))
+            t = float(np.median(time_ours(mpc, problems, clock)[0]))
             med[name] = min(med.get(name, np.inf), t)
     print(
         f"closed loop (Table II sequence, N = 10, {args.ticks} ticks, least median of 3 "
-        "interleaved passes): ms per tick, IPOPT / ours"
+        f"interleaved passes, clock={clock_name}): ms per tick, IPOPT / ours"
     )
     for name in CONFIGS:
         ours, ipopt = med[name] * 1e3, med["IPOPT"] * 1e3
         print(f"  {name:<22} {ours:7.3f} ms  IPOPT {ipopt:7.3f} ms  {ipopt / ours:5.1f}x")
 
 
-def _timed(fn, p) -> float:
-    t0 = time.perf_counter()
+def _timed(fn, p, clock=time.perf_counter) -> float:
+    t0 = clock()
     fn(*p)
-    return time.perf_counter() - t0
+    return clock() - t0

@@ -124,3 +124,42 @@ def test_the_lmpc_start_can_find_the_better_optimum():
     }
     assert costs[("lmpc",)] < 0.95 * costs[("reference", "stop")]
     assert costs[("reference", "stop", "lmpc")] == pytest.approx(costs[("lmpc",)], rel=1e-4)
+
+
+def test_time_budget_keeps_a_reserve_for_the_wrap_up(clock):
+    """The deadline is 90 % of the budget, so the whole solve, wrap-up included, ends within
+    the budget on the fake clock (the reserve covers the readings after the last check)."""
+    cfg = MPCConfig(max_obstacles=4, time_budget=0.004)  # 40 clock readings
+    for i in range(6):
+        x0, x_ref, u_ref, obs = _far(i)
+        t0 = clock.now
+        sol = NonlinearMPC(cfg).solve(x0, x_ref, u_ref, obs)
+        assert clock.now - t0 <= cfg.time_budget
+        assert sol.ok
+        _check_feasible_plan(cfg, x0, sol)
+
+
+def test_a_line_search_at_the_deadline_keeps_the_accepted_iterate(monkeypatch):
+    """A backtracking search that reaches the deadline rejects the step and ends the solve
+    instead of running on; the plan is still a feasible rollout."""
+    stopped = 0
+    for i in range(6):
+        x0, x_ref, u_ref, obs = _far(i)
+        mpc = NonlinearMPC(MPCConfig(max_obstacles=4, time_budget=10.0))
+        search = mpc._line_search
+        seen: list[bool] = []
+
+        def at_deadline(*args, search=search, seen=seen):
+            out = search(*args[:-1], -np.inf)  # the deadline is always past
+            seen.append(out[-1])
+            return out
+
+        monkeypatch.setattr(mpc, "_line_search", at_deadline)
+        sol = mpc.solve(x0, x_ref, u_ref, obs)
+        assert sol.ok
+        _check_feasible_plan(mpc.config, x0, sol)
+        if False in seen:  # a step needed backtracking: the search stopped there (the best
+            # result may still be an earlier start's, with its own status)
+            assert seen.count(False) == 1 and seen[-1] is False  # nothing ran after it
+            stopped += 1
+    assert stopped >= 1
