@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from planners.davg.visibility import _segments_cross, choose_exit
+from planners.davg.visibility import choose_exit
 from planners.geometry import Polygons
 
 #: What :meth:`LazyVisibilityGraph.out_edges` returns: edge keys, heads, lengths, headings.
@@ -109,6 +109,16 @@ class LazyVisibilityGraph:
         self.points = points
         self.start_inside, self.goal_inside = start_in, goal_in
         self._proj, self._normals, self._support, self._tol = proj, normals, support, tol
+        self._proj_t = np.ascontiguousarray(proj.T)  # (N, n): node j's projections in a row
+        n_nodes = points.shape[0]
+        # The tangency test's signed distances (rows: j from p's two sides, p from j's two
+        # sides), filled per call; even rows pair with odd ones.
+        self._dist = np.empty((4, n_nodes))
+        self._dist_at_p = self._dist[:2].reshape(-1)
+        self._dist_cur, self._dist_prv = self._dist[0::2], self._dist[1::2]
+        self._n0, self._n1 = normals[:, :1].copy(), normals[:, 1:].copy()
+        self._limit = support - tol  # (n, K): the tol-shrunk half-planes of the clipping
+        self._limit3 = self._limit[:, :, None]
         self._prune = bool(prune and k_count)
         vertex = nodes[2:] - 2  # original flat vertex index of each kept vertex node
         self._poly = np.concatenate([[0, 0], vertex // n])  # owner polygon (S, G: unused)
@@ -136,21 +146,71 @@ class LazyVisibilityGraph:
 
     def _tangent_from(self, j: int) -> np.ndarray:
         """(N,) bool: the pair {j, p} passes the tangency test at both ends."""
-        proj, margin, n_nodes = self._proj, self._margin, self._proj.shape[1]
+        proj, margin, d = self._proj, self._margin, self._dist
         # At every vertex p, the line p–j: j's distances from the two sides at p (one gather:
         # rows side[p], then rows prev[p]).
-        both = proj[self._sides, j] - self._sup_sides
-        cur_p, prv_p = both[:n_nodes], both[n_nodes:]
-        split = np.minimum(prv_p, cur_p) > margin
-        split |= np.maximum(prv_p, cur_p) < -margin
-        split &= self._prunable_vertex
+        np.subtract(self._proj_t[j][self._sides], self._sup_sides, out=self._dist_at_p)
         if j >= 2 and self._prunable[j]:  # at j, the line j–p: p's distances from j's sides
             k, s, r = self._poly[j], self._side[j], self._prev[j]
-            cur = proj[s] - self._support[s, k]
-            prv = proj[r] - self._support[r, k]
-            split |= np.minimum(prv, cur) > margin
-            split |= np.maximum(prv, cur) < -margin
-        return ~split
+            np.subtract(proj[s], self._support[s, k], out=d[2])
+            np.subtract(proj[r], self._support[r, k], out=d[3])
+            cur, prv = self._dist_cur, self._dist_prv  # both ends at once: (2, N)
+        else:
+            cur, prv = d[0], d[1]
+        split = np.minimum(prv, cur) > margin
+        split |= np.maximum(prv, cur) < -margin
+        if split.ndim == 1:
+            split &= self._prunable_vertex
+            return ~split
+        at_p = split[0]
+        at_p &= self._prunable_vertex
+        at_p |= split[1]
+        return ~at_p
+
+    def _fan_cross(
+        self,
+        j: int,
+        heads: np.ndarray,
+        den: np.ndarray,
+        pairs: tuple[np.ndarray, np.ndarray] | None,
+    ) -> np.ndarray | None:
+        """(E,) bool: the segment j–heads[e] crosses no polygon's interior (None: none
+        crosses); ``den`` (n, E) is ``normals · (points[hi] − points[lo])`` for the ends in
+        index order.
+
+        :func:`planners.davg.visibility._segments_cross` on ``proj[:, lo]``, ``proj[:, hi]``
+        with the same values and comparisons, so the same result bit for bit, in fewer array
+        passes: ``min(proj_a, proj_b)`` is symmetric in the ends, so one gather serves it; the
+        lower end is gathered only for the pairs that are clipped; exact-zero denominators
+        (rare) are masked only when present; the half-planes that do not bound ``t_exit``
+        (``t_enter``) are dropped by one ``where`` (a -0.0 there compares as 0.0).
+        """
+        proj, limit = self._proj, self._limit
+        low = np.minimum(proj[:, heads], self._proj_t[j, :, None])  # (n, E)
+        if pairs is None:
+            maybe = (low[:, None, :] < self._limit3).all(axis=0)  # (K, E)
+            k_idx, e_idx = np.nonzero(maybe)
+        else:
+            k_idx, e_idx = pairs
+            maybe = (low[:, e_idx] < limit[:, k_idx]).all(axis=0)
+            k_idx, e_idx = k_idx[maybe], e_idx[maybe]
+        if k_idx.size == 0:
+            return None
+        num = limit[:, k_idx] - proj[:, np.minimum(heads[e_idx], j)]  # (n, M)
+        den = den[:, e_idx]
+        zero = den == 0.0
+        has_zero = bool(zero.any())
+        ratio = num / (np.where(zero, 1.0, den) if has_zero else den)
+        t_exit = np.minimum.reduce(np.where(den > 0.0, ratio, np.inf), initial=1.0)
+        t_enter = np.maximum.reduce(np.where(den < 0.0, ratio, -np.inf), initial=0.0)
+        cross = t_enter < t_exit  # (M,)
+        if has_zero:
+            cross &= ~np.any(zero & (num <= 0.0), axis=0)
+        if not cross.any():
+            return None
+        free = np.ones(heads.size, dtype=bool)
+        free[e_idx[cross]] = False
+        return free
 
     def out_edges(self, j: int) -> OutEdges:
         """Node j's out-edges sorted by head: keys ``j · N + head``, heads, lengths, headings.
@@ -174,26 +234,30 @@ class LazyVisibilityGraph:
                 mask[1] = False  # G inside: its entry only
             heads = np.flatnonzero(mask)
         rel = points[heads] - points[j]
-        length = np.sqrt(rel[:, 0] * rel[:, 0] + rel[:, 1] * rel[:, 1])
+        rx, ry = rel[:, 0], rel[:, 1]
+        length = np.sqrt(rx * rx + ry * ry)
         if heads.size:
             far = length > tol
             if not far.all():
                 heads, rel, length = heads[far], rel[far], length[far]
+                rx, ry = rel[:, 0], rel[:, 1]
             k_count = self._support.shape[1]
             if k_count and heads.size:
-                normals = self._normals
-                # normals · (points[hi] − points[lo]): the sign of rel flips where head < j.
-                flip = np.where(heads > j, 1.0, -1.0)
-                dx, dy = rel[:, 0] * flip, rel[:, 1] * flip
-                den = normals[:, :1] * dx + normals[:, 1:] * dy  # (n, E)
-                proj = self._proj
+                # normals · (points[hi] − points[lo]) of the eager builder's (lo, hi) order:
+                # heads are sorted, so those below j (a prefix) have the sign of rel flipped,
+                # which is exact in floating point.
+                den = self._n0 * rx + self._n1 * ry  # (n, E)
+                below = int(np.searchsorted(heads, j))
+                if below:
+                    # In place through one view: np.negative(v, out=v) on a strided column
+                    # slice writes wrong entries (numpy 2.4).
+                    flipped = den[:, :below]
+                    flipped *= -1.0
                 pairs = None
                 if k_count * heads.size >= FAN_MIN_PAIRS:
                     pairs = fan_pairs(points[j], rel, self._centers, self._reach)
-                lo, hi = np.minimum(heads, j), np.maximum(heads, j)  # the eager builder's (a, b)
-                crossed = _segments_cross(proj[:, lo], proj[:, hi], den, self._support, tol, pairs)
-                if crossed.any():
-                    free = ~crossed
+                free = self._fan_cross(j, heads, den, pairs)
+                if free is not None:
                     heads, rel, length = heads[free], rel[free], length[free]
         extra = self._extra.get(j)
         if extra:
