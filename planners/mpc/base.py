@@ -94,6 +94,8 @@ class CfMPCBase(ABC):
         self._setup_solver()
         self._prev_u: np.ndarray | None = None
         self._prev_z: np.ndarray | None = None
+        self._velocities: np.ndarray | None = None  # this tick's (k, 2), see solve
+        self._slot_centres: np.ndarray | None = None  # (N, M, 2) moving centres, see _slots
 
     def _setup_solver(self) -> None:
         cfg, lay = self.config, self._lay
@@ -127,10 +129,15 @@ class CfMPCBase(ABC):
         x_ref: np.ndarray,
         u_ref: np.ndarray,
         obstacles: np.ndarray | None = None,
+        velocities: np.ndarray | None = None,
     ) -> MPCSolution:
         """One tick: ``x0`` (3,), ``x_ref`` (N+1, 3), ``u_ref`` (N, 3), ``obstacles`` (k, 3) rows
         ``(x, y, R_j)`` with ``R_j`` the full keep-out radius (robot + obstacle + margin). With
         more than ``max_obstacles`` rows, the nearest ones are used and the others' slack is NaN.
+
+        ``velocities`` (k, 2) [m/s, world frame], optional: moving circles. Obstacle j's centre
+        at step k (state ``X_k``, time ``k dt`` from now) is ``(x_j, y_j) + v_j k dt`` (constant
+        velocity over the horizon); None or zero rows: fixed circles, as in the paper.
 
         Raises ValueError only for bad arguments; a numerical failure of the solver (see
         ``NUMERICAL_FAILURES``) returns status FAILED and the fallback inputs (see
@@ -139,6 +146,7 @@ class CfMPCBase(ABC):
         """
         t0 = time.perf_counter()
         x0a, xr_in, ur, obs = self._validate(x0, x_ref, u_ref, obstacles)
+        self._velocities = self._check_velocities(velocities, obs.shape[0])
         xr = unwrap_reference(x0a, xr_in)
         try:
             with np.errstate(all="ignore"):  # overflow to inf / NaN is handled as a failure
@@ -176,11 +184,41 @@ class CfMPCBase(ABC):
                 raise ValueError("obstacles[:, 2] (keep-out radius R_j, m) must be > 0")
         return x0a, xr, ur, obs
 
+    @staticmethod
+    def _check_velocities(velocities: object, k: int) -> np.ndarray | None:
+        """``velocities`` as a finite (k, 2) array, or None when absent or all zero."""
+        if velocities is None:
+            return None
+        try:
+            vel = np.asarray(velocities, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ValueError("velocities must be a float array of shape (k, 2)") from exc
+        if vel.size == 0 and k == 0:
+            return None
+        vel = _check("velocities", vel, (k, 2))
+        return vel if np.any(vel) else None
+
+    def _centres(self, slots: np.ndarray, idx: np.ndarray) -> np.ndarray | None:
+        """Per-step centres (N, M, 2) of the slots' moving circles (``X_k`` at ``k dt``), or
+        None when every circle is fixed."""
+        vel = self._velocities
+        if vel is None:
+            return None
+        n, dt = self.config.horizon, self.config.dt
+        sv = np.zeros((slots.shape[0], 2))
+        sv[: idx.size] = vel[idx]
+        t = dt * np.arange(1, n + 1)
+        if self.config.velocity_horizon is not None:
+            t = np.minimum(t, self.config.velocity_horizon)
+        return slots[None, :, :2] + t[:, None, None] * sv[None, :, :]
+
     def _slots(self, x0: np.ndarray, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Obstacles in slots: (M, 3) padded array and the input index of each used slot.
 
         With more obstacles than ``max_obstacles`` the nearest ones (smallest ``|p0 - o| - R``,
-        i.e. the most threatening) are kept; the rest are ignored for this tick.
+        i.e. the most threatening) are kept; the rest are ignored for this tick. The slots'
+        per-step centres of moving circles (:meth:`_centres`) are left in ``_slot_centres``
+        (None: fixed circles), and handed to the NMPC's terms when it has them.
         """
         m = self.config.max_obstacles
         idx = np.arange(obs.shape[0])
@@ -189,6 +227,10 @@ class CfMPCBase(ABC):
             idx = np.sort(np.argpartition(clearance, m - 1)[:m])
         slots = np.zeros((m, 3))
         slots[: idx.size] = obs[idx]
+        self._slot_centres = self._centres(slots, idx)
+        terms = getattr(self, "_nlp", None)  # the NMPC's NLPTerms, which set_slots next
+        if terms is not None:
+            terms.moving = self._slot_centres
         return slots, idx
 
     # ----------------------------------------------------------------------------- helpers

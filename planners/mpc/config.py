@@ -81,6 +81,9 @@ class MPCConfig:
     # continue the previous one
     sqp_iter_budget: int = 60  # SQP iterations per NMPC solve over all starts (each start also
     # stops at sqp_max_iter): a bound on the work that, unlike time_budget, is deterministic
+    velocity_horizon: float | None = None  # s, moving circles (solve's velocities) move for
+    # at most this long and then stand (a body's velocity is known now, not 2.5 s ahead);
+    # None: over the whole horizon (constant velocity)
     time_budget: float | None = None  # s, wall-clock per NMPC solve (on a robot: at most the
     # 50 ms control period); when reached, the best iterate so far is returned (status
     # TIME_LIMIT if that iterate was cut short). None (default): no clock, so that results depend
@@ -128,6 +131,12 @@ class MPCConfig:
                 raise ValueError(
                     f"sqp_starts must name each of {SQP_STARTS} at most once, got {starts!r}{hint}"
                 )
+        vh = self.velocity_horizon
+        vnum = isinstance(vh, int | float) and not isinstance(vh, bool)
+        if vh is not None and not (vnum and math.isfinite(vh) and vh >= 0):
+            raise ValueError(
+                f"velocity_horizon must be None or a finite number of s >= 0, got {vh!r}"
+            )
         tb = self.time_budget
         number = isinstance(tb, int | float) and not isinstance(tb, bool)
         if tb is not None and not (number and math.isfinite(tb) and tb > 0):

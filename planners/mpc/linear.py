@@ -25,7 +25,8 @@ class LinearMPC(CfMPCBase):
              delta_j >= 0,  u_min <= u_k <= u_max
 
     with ``A_k``, ``B_k`` the Jacobians of ``f_d`` at ``(X_r,k, u_r,k)`` and
-    ``V_kj = (x_r,k - x_j, y_r,k - y_j)``.
+    ``V_kj = (x_r,k - x_j, y_r,k - y_j)``. With ``velocities`` (moving circles, see
+    :meth:`CfMPCBase.solve`) the centre of row (k, j) is ``(x_j, y_j) + v_j k dt``.
 
     Notes on fidelity to the paper:
 
@@ -73,12 +74,17 @@ class LinearMPC(CfMPCBase):
         self._l[: 3 * n] = rhs.ravel()
         self._u[: 3 * n] = self._l[: 3 * n]
 
-        v = xr[1:, None, :2] - slots[None, :, :2]  # (N, M, 2)
+        moving = self._slot_centres  # (N, M, 2) per-step centres of moving circles, or None
+        centres = slots[None, :, :2] if moving is None else moving
+        v = xr[1:, None, :2] - centres  # (N, M, 2)
         norm = np.hypot(v[..., 0], v[..., 1])
         on = norm > _DEGENERATE
         on[:, used:] = False
         nrm = np.where(on[..., None], v / np.where(on, norm, 1.0)[..., None], 0.0)
-        lo = slots[None, :, 2] + np.einsum("kmi,mi->km", nrm, slots[:, :2])
+        if moving is None:
+            lo = slots[None, :, 2] + np.einsum("kmi,mi->km", nrm, slots[:, :2])
+        else:
+            lo = slots[None, :, 2] + np.einsum("kmi,kmi->km", nrm, moving)
         self._l[lay.r_obs : lay.r_ub] = np.where(on, lo, -np.inf).ravel()
         lay.fill_a(self._a_data, a02[1:], a12[1:], b5, nrm[..., 0], nrm[..., 1], on * 1.0)
 

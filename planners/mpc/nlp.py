@@ -59,13 +59,21 @@ class NLPTerms:
         a_data[lay.pos_b[:, 4]] = -dt
         self.defect = np.zeros((n, 3))
         self.used = -1
+        #: per-step centres (N, M, 2) of this tick's moving circles, or None (fixed circles)
+        self.moving: np.ndarray | None = None
         self.set_slots(np.zeros((m, 3)), 0)
 
     def set_slots(self, slots: np.ndarray, used: int) -> None:
         """Obstacles of this tick; the rows of unused slots are switched off (when ``used``
-        changed: zero coefficients, bounds (-inf, inf))."""
+        changed: zero coefficients, bounds (-inf, inf)). With :attr:`moving` set (the per-step
+        centres (N, M, 2) of moving circles, from ``CfMPCBase._slots``) the centres are (N,
+        used), one per step, which broadcast like the fixed (used,) ones."""
         lay = self.lay
-        self.centres = slots[:used, 0] + 1j * slots[:used, 1]
+        moving = self.moving
+        if moving is None:
+            self.centres = slots[:used, 0] + 1j * slots[:used, 1]
+        else:
+            self.centres = moving[:, :used, 0] + 1j * moving[:, :used, 1]
         self.r2 = slots[:used, 2] ** 2
         if used == self.used:
             return
