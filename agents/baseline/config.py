@@ -2,18 +2,15 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
-from numbers import Real
 
+from agents.baseline.config_checks import MPC_KINDS, REPLAN_POLICIES, SEARCH_KINDS, check_config
 from agents.baseline.search import SEARCH_POINTS
 from planners.davg import DAVGConfig
 from planners.mpc import MPCConfig
 from planners.trajectory import TrajectoryConfig
 
-REPLAN_POLICIES = ("every_tick", "on_invalidation")
-MPC_KINDS = ("linear", "nonlinear")
-SEARCH_KINDS = ("active", "pattern")
+__all__ = ["MPC_KINDS", "OLD_BASELINE", "REPLAN_POLICIES", "SEARCH_KINDS", "BaselineConfig"]
 
 
 @dataclass(frozen=True)
@@ -112,7 +109,12 @@ class BaselineConfig:
         ``trajectory=TrajectoryConfig(nominal_speed=1.2, turn_rate=1.5)``,
         ``contest_distance=0`` (:data:`OLD_BASELINE`). The second pass (the rolled-on ball,
         the free-side goal, the guarded search turn, route hysteresis, ``contest_speed`` 1.0)
-        is measured in docs/baseline.md.
+        is measured in docs/baseline.md. Its ``turn_rate`` is 2.0 rad/s, the default robot's
+        ``omega_max`` (capped at the env's; 1.5 before issue 12's third pass): a slower
+        turn on the spot is time standing with the body facing away from where it is going,
+        and on the opponent selection set 2.0 against 1.5 gave fewer collisions (-0.07 / -0.03
+        per episode), higher success and an earlier ball per episode (paired mean -0.5 / -0.2
+        s) on train / validation (docs/baseline.md).
     :ivar near_speed: speed profile: the reference's cap at a waypoint on a keep-out boundary
         [m/s], > 0 (1.2: the old constant speed, with which the library's collisions were
         measured); the cap rises linearly to none at ``near_distance``.
@@ -191,6 +193,14 @@ class BaselineConfig:
         horizon can meet, so its row binds instead of being absorbed by the slack while the robot
         stays beside the body (DAVG still plans out through the nearest vertex). Off: see
         ``wall_range``.
+    :ivar moving_circles: the cf-MPC's keep-out circle of a body with a known velocity (the
+        memory's, 0 unless seen faster than 0.5 m/s) moves at that velocity over the horizon,
+        step k's centre at ``p + v min(k dt, moving_circles)`` [s], >= 0 (0: off, the paper's
+        fixed circles; ``MPCConfig.velocity_horizon``): a body closing at 0.5-1.8 m/s is
+        otherwise inside the margin before the next ticks' circles catch up. DAVG still plans
+        around the current circles. Off: 1.0 s and 2.5 s gave -0.01 / +0.01 collisions per
+        episode and +0.3 s to the ball on the 200 train episodes of the opponent selection set
+        (docs/baseline.md).
     :ivar mpc: the tracker's settings; ``None``: defaults with ``max_obstacles`` 4 (LMPC) or 8
         (NMPC) nearest keep-out circles as the MPC's collision constraints.
     """
@@ -228,7 +238,7 @@ class BaselineConfig:
     davg: DAVGConfig = field(default_factory=lambda: DAVGConfig(n_sides=10, turn_weight=0.5))
     trajectory: TrajectoryConfig = field(
         default_factory=lambda: TrajectoryConfig(
-            nominal_speed=1.2, turn_rate=1.5, speed_profile=True
+            nominal_speed=1.2, turn_rate=2.0, speed_profile=True
         )
     )
     near_speed: float = 1.2  # m/s
@@ -250,6 +260,7 @@ class BaselineConfig:
     wall_margin: float = 0.15  # m
     wall_range: float = 1.0  # m
     inside_push: float = 0.0  # m
+    moving_circles: float = 0.0  # s
     # None: MPCConfig(max_obstacles=4) for the LMPC, 8 for the NMPC. The LMPC's 4 nearest
     # keep-out circles are its collision constraints (DAVG plans around all of them): on the
     # 840-episode report its records were identical to 8 slots, and with 8 perceived bodies its
@@ -258,99 +269,7 @@ class BaselineConfig:
     mpc: MPCConfig | None = None
 
     def __post_init__(self) -> None:
-        if self.mpc_kind not in MPC_KINDS:
-            raise ValueError(f"mpc_kind must be one of {MPC_KINDS}, got {self.mpc_kind!r}")
-        if self.replan not in REPLAN_POLICIES:
-            raise ValueError(f"replan must be one of {REPLAN_POLICIES}, got {self.replan!r}")
-        if self.search not in SEARCH_KINDS:
-            raise ValueError(f"search must be one of {SEARCH_KINDS}, got {self.search!r}")
-        for name in ("search_looks", "search_headings"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
-        for name, lo_open in (
-            ("margin", False),
-            ("margin_per_m", False),
-            ("plan_inflation", False),
-            ("search_omega", True),
-            ("search_cell", True),
-            ("search_edge", False),
-            ("search_range_margin", False),
-            ("search_spacing", True),
-            ("search_overhead", True),
-            ("search_hysteresis", False),
-            ("search_period", True),
-            ("memory", False),
-            ("memory_moving", False),
-            ("obstacle_range", True),
-            ("goal_tolerance", True),
-            ("deviation_tolerance", True),
-            ("max_path_age", True),
-            ("near_speed", True),
-            ("near_distance", True),
-            ("moving_lookahead", False),
-            ("contest_distance", False),
-            ("contest_speed", True),
-            ("ball_window", True),
-            ("ball_min_speed", False),
-            ("free_side_gap", False),
-            ("spin_guard", False),
-            ("switch_cost", False),
-            ("predict_horizon", False),
-            ("speed_margin", False),
-            ("wall_margin", False),
-            ("wall_range", True),
-            ("inside_push", False),
-        ):
-            v = getattr(self, name)
-            if not _number(v) or (v <= 0 if lo_open else v < 0):
-                bound = "> 0" if lo_open else ">= 0"
-                raise ValueError(f"{name} must be a finite number {bound}, got {v!r}")
-        tr = self.search_turn_rate
-        if tr is not None and not (_number(tr) and tr > 0):
-            raise ValueError(f"search_turn_rate must be None or a finite number > 0, got {tr!r}")
-        fov = self.camera_fov
-        if fov is not None and not (
-            isinstance(fov, Real) and not isinstance(fov, bool) and 0 < fov <= 2 * math.pi
-        ):
-            raise ValueError(f"camera_fov must be None or in (0, 2 pi] rad, got {fov!r}")
-        sp = self.search_points
-        ok = len(sp) > 0 and all(
-            len(p) == 2 and all(isinstance(v, (int, float)) and math.isfinite(v) for v in p)
-            for p in sp
-        )
-        if not ok:
-            raise ValueError(f"search_points must be finite (x, y) pairs [m], got {sp!r}")
-        object.__setattr__(self, "search_points", tuple((float(x), float(y)) for x, y in sp))
-        if not isinstance(self.search_walk, bool):
-            raise ValueError(f"search_walk must be a bool, got {self.search_walk!r}")
-        if not isinstance(self.search_occlusion, bool):
-            raise ValueError(f"search_occlusion must be a bool, got {self.search_occlusion!r}")
-        if not isinstance(self.free_side_wait, bool):
-            raise ValueError(f"free_side_wait must be a bool, got {self.free_side_wait!r}")
-        if not isinstance(self.free_side, bool):
-            raise ValueError(f"free_side must be a bool, got {self.free_side!r}")
-        if not isinstance(self.ball_predict, bool):
-            raise ValueError(f"ball_predict must be a bool, got {self.ball_predict!r}")
-        if not isinstance(self.memory_stale, bool):
-            raise ValueError(f"memory_stale must be a bool, got {self.memory_stale!r}")
-        if not isinstance(self.memory_predict, bool):
-            raise ValueError(f"memory_predict must be a bool, got {self.memory_predict!r}")
-        w = self.walls
-        if w is not None:
-            if len(w) != 2 or not all(_number(v) and v > 0 for v in w):
-                raise ValueError(f"walls must be None or two numbers > 0 [m], got {w!r}")
-            object.__setattr__(self, "walls", (float(w[0]), float(w[1])))
-        if not isinstance(self.kick, bool):
-            raise ValueError(f"kick must be a bool, got {self.kick!r}")
-        if self.mpc is not None and not isinstance(self.mpc, MPCConfig):
-            raise ValueError(f"mpc must be an MPCConfig or None, got {self.mpc!r}")
-        for name, cls in (
-            ("davg", DAVGConfig),
-            ("trajectory", TrajectoryConfig),
-        ):
-            if not isinstance(getattr(self, name), cls):
-                raise ValueError(f"{name} must be a {cls.__name__}, got {getattr(self, name)!r}")
+        check_config(self)
 
     @property
     def mpc_config(self) -> MPCConfig:
@@ -359,10 +278,6 @@ class BaselineConfig:
         if self.mpc is not None:
             return self.mpc
         return MPCConfig(max_obstacles=4 if self.mpc_kind == "linear" else 8)
-
-
-def _number(v: object) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
 #: The settings of the baseline before issue 12 (docs/results.md up to then): the fixed search

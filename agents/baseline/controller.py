@@ -54,12 +54,8 @@ from agents.baseline.actions import ActionMapper
 from agents.baseline.config import BaselineConfig
 from agents.baseline.free_side import covered_ball_goal
 from agents.baseline.goal import GoalChooser, camera_of
-from agents.baseline.obstacles import (
-    ObstacleConverter,
-    ObstacleMemory,
-    wall_rows,
-    with_predicted,
-)
+from agents.baseline.mpc_rows import circle_velocities, mpc_rows, row_velocities
+from agents.baseline.obstacles import ObstacleConverter, ObstacleMemory, with_predicted
 from agents.baseline.reference import robot_trajectory, timed_reference, turn_reference
 from agents.baseline.replan import MIN_FIRST_SEGMENT, held_path, kept_path, trim_start
 from agents.baseline.stats import ControllerStats
@@ -140,6 +136,7 @@ class DAVGMPCController(Controller):
         self._goals.reset()
         self._last_vx = 0.0  # m/s, forward speed commanded on the last tick
         self._side_goal: np.ndarray | None = None  # the last free-side goal at a covered ball
+        self._keep_vel: np.ndarray | None = None  # velocities of keep_out's circles, or None
         self._memory.reset()
 
     def reset(self, seed: int | None, info: dict[str, Any]) -> None:
@@ -160,6 +157,8 @@ class DAVGMPCController(Controller):
         bounds = (self._mapper.u_min, self._mapper.u_max)
         if self.mpc is None or bounds != self._mpc_bounds:
             mpc_cfg = dataclasses.replace(cfg.mpc_config, u_min=bounds[0], u_max=bounds[1])
+            if cfg.moving_circles > 0.0:
+                mpc_cfg = dataclasses.replace(mpc_cfg, velocity_horizon=cfg.moving_circles)
             cls = LinearMPC if cfg.mpc_kind == "linear" else NonlinearMPC
             self.mpc = cls(mpc_cfg)
             self._mpc_bounds = bounds
@@ -208,6 +207,7 @@ class DAVGMPCController(Controller):
         )
         keep_out = self._obstacles(planned_bodies, pose, speeds)
         self.keep_out = keep_out
+        self._keep_vel = self._circle_velocities(bodies, planned_bodies)
         goal: np.ndarray | None
         if point is not None:
             goal = point
@@ -238,7 +238,7 @@ class DAVGMPCController(Controller):
             None if ball is goal else ball,
         )
         t3 = time.perf_counter()
-        sol = mpc.solve(pose, ref.x, ref.u, self._with_walls(pose, keep_out))
+        sol = self._solve_mpc(pose, ref, keep_out)
         t4 = time.perf_counter()
         self.solution = sol
         if not sol.ok:
@@ -292,7 +292,7 @@ class DAVGMPCController(Controller):
         assert self.mpc is not None
         mc = self.mpc.config
         ref = turn_reference(pose, omega, mc.dt, mc.horizon)
-        sol = self.mpc.solve(pose, ref.x, ref.u, self._with_walls(pose, keep_out))
+        sol = self._solve_mpc(pose, ref, keep_out)
         u = sol.u[0]
         if not sol.ok or not np.all(np.isfinite(u)):
             self.stats.mpc_failures += 1
@@ -301,24 +301,24 @@ class DAVGMPCController(Controller):
         self._last_vx = float(u[0])
         return self._mapper(float(u[0]), float(u[1]), float(u[2]))
 
+    def _circle_velocities(self, bodies: np.ndarray, planned: np.ndarray) -> np.ndarray | None:
+        """Velocities of this tick's keep-out circles for the cf-MPC (``moving_circles``)."""
+        if self.config.moving_circles <= 0.0:
+            return None
+        return circle_velocities(self._memory.velocities, bodies, planned, self._obstacles.kept)
+
+    def _solve_mpc(self, pose: np.ndarray, ref: Any, keep_out: np.ndarray) -> MPCSolution:
+        """The cf-MPC on ``ref`` with the keep-out rows (and their velocities when moving)."""
+        assert self.mpc is not None
+        rows = self._with_walls(pose, keep_out)
+        vel = row_velocities(self._keep_vel, len(rows))  # keep-out circles', then walls' 0
+        if vel is None:  # the paper's fixed circles (and any MPC with the 4-argument solve)
+            return self.mpc.solve(pose, ref.x, ref.u, rows)
+        return self.mpc.solve(pose, ref.x, ref.u, rows, vel)
+
     def _with_walls(self, pose: np.ndarray, keep_out: np.ndarray) -> np.ndarray:
-        """The cf-MPC's keep-out rows: ``keep_out`` (a circle the robot is already inside cut
-        to its distance + ``inside_push``) plus the walls within ``wall_range``
-        (``BaselineConfig.walls``; DAVG plans without them)."""
-        cfg = self.config
-        if cfg.inside_push > 0.0 and len(keep_out):
-            near = np.hypot(keep_out[:, 0] - pose[0], keep_out[:, 1] - pose[1])
-            inside = near < keep_out[:, 2]
-            if inside.any():
-                keep_out = keep_out.copy()
-                keep_out[inside, 2] = np.minimum(
-                    keep_out[inside, 2], near[inside] + cfg.inside_push
-                )
-        if cfg.walls is None:
-            return keep_out
-        clearance = self._mapper.robot.radius + cfg.wall_margin
-        walls = wall_rows(pose, cfg.walls, clearance, cfg.wall_range)
-        return np.vstack((keep_out, walls)) if len(walls) else keep_out
+        """The cf-MPC's keep-out rows (:func:`agents.baseline.mpc_rows.mpc_rows`)."""
+        return mpc_rows(pose, keep_out, self.config, self._mapper.robot.radius)
 
     def _spin(self, omega: float) -> np.ndarray:
         self.solution = None  # no horizon this tick: do not draw the last one

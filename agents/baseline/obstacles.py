@@ -52,6 +52,8 @@ class ObstacleConverter:
         self._empty = np.zeros((0, 3))
         #: (k,) speeds [m/s] of the last call's circles (0 where none were given).
         self.speeds = np.zeros(0)
+        #: indices of the last call's input rows that became its circles, in order.
+        self.kept = np.zeros(0, dtype=np.intp)
 
     def __call__(
         self, bodies: np.ndarray | None, position: np.ndarray, speeds: np.ndarray | None = None
@@ -64,6 +66,7 @@ class ObstacleConverter:
         """
         if bodies is None or len(bodies) == 0:
             self.speeds = np.zeros(0)
+            self.kept = np.zeros(0, dtype=np.intp)
             return self._empty
         b = np.asarray(bodies, dtype=float).reshape(-1, 3)
         keep = np.isfinite(b).all(axis=1)
@@ -71,6 +74,7 @@ class ObstacleConverter:
             d2 = (b[:, 0] - position[0]) ** 2 + (b[:, 1] - position[1]) ** 2
             keep &= d2 <= self.max_range**2
         every = keep.all()
+        self.kept = np.flatnonzero(keep)
         out = b[keep] if not every else b.copy()
         out[:, 2] = np.maximum(out[:, 2], 0.0) + self.robot_radius + self.margin
         if self.margin_per_m > 0.0:

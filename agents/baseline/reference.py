@@ -16,14 +16,15 @@ from planners.trajectory import Reference, TrajectoryConfig, sample_path
 
 def robot_trajectory(trajectory: TrajectoryConfig, robot: Any) -> TrajectoryConfig:
     """``trajectory`` with the profile's speed, acceleration and lateral speed within the
-    robot's ``vx_max``, ``ax_max`` and ``vy_max`` (``robot``: an
-    :class:`~agents.baseline.actions.ActionMapper`'s robot config)."""
+    robot's ``vx_max``, ``ax_max`` and ``vy_max``, and its turn rate within ``omega_max``
+    (``robot``: an :class:`~agents.baseline.actions.ActionMapper`'s robot config)."""
     t = trajectory
     return dataclasses.replace(
         t,
         max_speed=min(t.max_speed, robot.vx_max),
         max_accel=min(t.max_accel, robot.ax_max),
         lateral_speed=min(t.lateral_speed, robot.vy_max),
+        turn_rate=min(t.turn_rate, robot.omega_max),
     )
 
 

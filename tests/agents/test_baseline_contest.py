@@ -16,6 +16,7 @@ from agents.baseline.ball_track import BallTrack
 from agents.baseline.free_side import free_side_goal
 from agents.baseline.replan import held_path
 from planners.davg import DAVGPlanner
+from planners.trajectory import TrajectoryConfig
 from tests.agents.eval_helpers import family_episode
 from tests.agents.test_baseline import ROBOT, make_info
 
@@ -212,6 +213,8 @@ BEFORE = {
     "spin_guard": 0.0,
     "switch_cost": 0.0,
     "contest_speed": 0.6,
+    # the reference's turn rate before the third pass (now the robot's omega_max, 2.0 rad/s)
+    "trajectory": TrajectoryConfig(nominal_speed=1.2, turn_rate=1.5, speed_profile=True),
 }
 
 

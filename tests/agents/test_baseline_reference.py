@@ -118,3 +118,18 @@ def test_new_options_are_validated_and_the_old_baseline_is_one_setting():
     ):
         with pytest.raises(ValueError, match=name):
             BaselineConfig(**{name: bad})
+
+
+def test_the_reference_turns_at_the_robots_turn_limit():
+    """The default reference turns on the spot at 2.0 rad/s, the default robot's ``omega_max``,
+    and never faster than a robot's own limit."""
+    from agents.baseline.reference import robot_trajectory
+    from soccer_env.config import RobotConfig
+
+    traj = BaselineConfig().trajectory
+    assert traj.turn_rate == pytest.approx(RobotConfig().omega_max) == pytest.approx(2.0)
+    assert robot_trajectory(traj, RobotConfig()).turn_rate == pytest.approx(2.0)
+    assert robot_trajectory(traj, RobotConfig(omega_max=1.2)).turn_rate == pytest.approx(1.2)
+    # The old baseline keeps the paper-plain 1.5 rad/s.
+    old = BaselineConfig(**OLD_BASELINE).trajectory
+    assert robot_trajectory(old, RobotConfig()).turn_rate == pytest.approx(1.5)
