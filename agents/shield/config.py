@@ -9,6 +9,8 @@ from typing import Any
 
 from soccer_env.validation import is_int, is_real, unknown_name_error
 
+MEMORY_MODELS = ("track", "baseline")
+
 
 @dataclass(frozen=True)
 class ShieldConfig:
@@ -41,6 +43,49 @@ class ShieldConfig:
         is remembered from when it was last seen, with the speed and memory length of the
         sighting it continues (``BaselineConfig.memory_stale``), so ``moving_inflation`` still
         applies to a body that walked out of view; off: a standing phantom for ``memory``.
+    :ivar memory_model: ``"baseline"`` (default): the baseline's
+        :class:`~agents.baseline.obstacles.ObstacleMemory` with ``memory``, ``memory_moving``,
+        ``memory_stale``; ``"track"`` (option, session 7):
+        :class:`~agents.shield.memory.TrackMemory`, one track per body, standing bodies kept
+        ``track_static_memory`` out of view, walking ones moved on at their velocity and
+        entered as moving circles (``velocity_horizon``).
+        The session-7 replays found most shielded contacts with bodies beside or behind the
+        robot that the baseline memory had forgotten, but on 40 `train` episodes per
+        controller the track memory did not lower the collisions and cost success (SAC with
+        the escape 0.80 -> 0.75; the chaser with the escape 0.62 -> 1.25 collisions per
+        episode): kept off.
+    :ivar track_static_memory: how long a standing body out of view stays a track [s], >= 0.
+        The shielded chaser lingered 10-30 s beside standing bodies in ``static_clutter`` (with
+        10 s it lost them and touched them again); a standing body does not go anywhere, and a
+        track whose place comes back into view with nothing there is dropped, so a memory
+        longer than the episodes (40 s) costs little.
+    :ivar track_moving_memory: how long a walking body out of view stays a track [s], >= 0. At
+        1.2 m/s a body walks 1.8 m in 1.5 s: beyond that its place is a guess.
+    :ivar track_predict: a walking track moves on at its last velocity for at most this long
+        [s], >= 0, then stands (constant velocity is wrong for turning bodies).
+    :ivar track_static_growth: radius growth of a standing track per second out of view [m/s],
+        >= 0: the robot's own pose estimate drifts (0.08-0.10 m over seconds near walls).
+    :ivar track_moving_growth: radius growth of a walking track per second out of view [m/s],
+        >= 0: its velocity is known to ~0.15 m/s per axis and it may turn.
+    :ivar track_max_growth: cap of a track's radius growth [m], >= 0 (a circle grown without
+        bound would shut the robot in).
+    :ivar velocity_horizon: moving keep-out circles [s], >= 0: a body perceived (or tracked)
+        walking faster than 0.5 m/s has its circle moved on at its velocity over the fast
+        check's samples and the QP's rows (``planners.mpc`` moving circles), for at most this
+        long; 0: circles stand still over the horizon (before session 7).
+    :ivar blind_speed: backwards speed cap [m/s], >= 0, or None (off). The camera sees a 90
+        degree cone ahead: a body behind the robot that was never in it is in no memory, and
+        half of the shielded SAC policy's contacts with unperceived bodies came while it
+        walked backwards. Off: 0.15 m/s doubled its time to the ball (docs/shield.md).
+    :ivar escape_push: on a QP failure (OSQP's iteration limit, nearly always a robot already
+        inside a circle) a third fallback candidate beside the proposal and a stop: the
+        proposal with its velocity components into the circles within ``escape_band`` removed,
+        plus ``escape_push`` [1/s], > 0, x the depth out of each circle the robot is in (2/s:
+        5 cm inside gives 0.1 m/s out); the safest of the three applies. None: proposal or stop
+        (before session 7: a stop leaves the robot inside the circle, and the wrapped
+        controller pushes it back in; 25 such stops in one ``static_clutter`` episode).
+    :ivar escape_band: circles nearer than this [m] (edge to robot centre) take part in the
+        escape, >= 0: a robot sliding along a circle's edge may keep sliding, not turn into it.
     :ivar first_weight: weight of the deviation of the command applied now, ``u_0`` [-], > 0.
     :ivar recovery_weight: weight of the deviation of ``u_1..u_{N-1}`` [-], >= 0; small, so the
         rest of the horizon is free to brake or swerve (the backup trajectory of a predictive
@@ -80,6 +125,17 @@ class ShieldConfig:
     memory: float = 3.0  # s
     memory_moving: float = 0.5  # s
     memory_stale: bool = False
+    memory_model: str = "baseline"
+    track_static_memory: float = 60.0  # s
+    track_moving_memory: float = 1.5  # s
+    track_predict: float = 1.0  # s
+    track_static_growth: float = 0.02  # m/s
+    track_moving_growth: float = 0.2  # m/s
+    track_max_growth: float = 0.2  # m
+    velocity_horizon: float = 1.0  # s
+    blind_speed: float | None = None  # m/s
+    escape_push: float | None = 2.0  # 1/s
+    escape_band: float = 0.05  # m
     first_weight: float = 1.0
     recovery_weight: float = 0.1
     axis_weight: tuple[float, float, float] = (1.0, 4.0, 0.25)
@@ -111,6 +167,14 @@ class ShieldConfig:
             "memory_moving",
             "recovery_weight",
             "pass_tolerance",
+            "track_static_memory",
+            "track_moving_memory",
+            "track_predict",
+            "track_static_growth",
+            "track_moving_growth",
+            "track_max_growth",
+            "velocity_horizon",
+            "escape_band",
         )
         for name in (*positive, *non_negative):
             v = getattr(self, name)
@@ -128,6 +192,16 @@ class ShieldConfig:
         ):
             raise ValueError(f"shield axis_weight must be 3 finite numbers > 0, got {w!r}")
         object.__setattr__(self, "axis_weight", tuple(float(x) for x in w))
+        e = self.escape_push
+        if e is not None and not (is_real(e) and math.isfinite(e) and e > 0):
+            raise ValueError(f"shield escape_push must be None or a finite number > 0, got {e!r}")
+        b = self.blind_speed
+        if b is not None and not (is_real(b) and math.isfinite(b) and b >= 0):
+            raise ValueError(f"shield blind_speed must be None or a finite number >= 0, got {b!r}")
+        if self.memory_model not in MEMORY_MODELS:
+            raise ValueError(
+                f"shield memory_model must be one of {MEMORY_MODELS}, got {self.memory_model!r}"
+            )
         if not isinstance(self.memory_stale, bool):
             raise ValueError(f"shield memory_stale must be a bool, got {self.memory_stale!r}")
         h = self.walls

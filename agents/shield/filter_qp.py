@@ -103,11 +103,13 @@ class FilterQP(LinearMPC):
         obstacles: np.ndarray,
         lower: np.ndarray,
         upper: np.ndarray,
+        velocities: np.ndarray | None = None,
     ) -> MPCSolution:
         """The command sequence nearest ``proposal`` (3,) that keeps clear of ``obstacles``
         ``(k, 3)`` rows ``(x, y, R_j)``, linearised about the inputs ``nominal`` (N, 3) from
         ``x0`` (3,), tangent planes facing ``x0`` (:func:`~agents.shield.backup.tangent_points`);
-        per-step input bounds ``lower``, ``upper`` (N, 3) within the config's box.
+        per-step input bounds ``lower``, ``upper`` (N, 3) within the config's box; moving
+        circles with ``velocities`` (k, 2) [m/s] (``MPCConfig.velocity_horizon`` applies).
 
         Never raises for finite arguments of the right shapes; a solver failure gives status
         FAILED (the caller chooses its own fallback).
@@ -118,4 +120,6 @@ class FilterQP(LinearMPC):
         self._u[lay.r_ub : lay.r_sb] = np.asarray(upper, dtype=float).ravel()
         x0 = np.asarray(x0, dtype=float)
         x_ref = tangent_points(x0, rollout(x0, nominal, self.config.dt))
-        return self.solve(x0, x_ref, nominal, obstacles)
+        if velocities is None:
+            return self.solve(x0, x_ref, nominal, obstacles)
+        return self.solve(x0, x_ref, nominal, obstacles, velocities)

@@ -9,12 +9,14 @@ perceived and remembered bodies as the baseline. If the filtered ``u_0`` is with
 ``pass_tolerance`` of ``u_p`` the proposal passes unchanged (bit-identical action).
 
 Never raises inside :meth:`SafetyShield.act`: a solver failure (status ``FAILED``) applies the
-safer of the proposal and a braking command (larger predicted clearance); any other exception
+safest (largest predicted clearance) of the proposal, a braking command and the escape (the
+proposal projected out of the circles the robot is in, ``escape_push``); any other exception
 brakes.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -24,9 +26,10 @@ from agents.base import Controller
 from agents.baseline.actions import ActionMapper
 from agents.baseline.goal import camera_of
 from agents.baseline.obstacles import WALL_RADIUS, ObstacleConverter, ObstacleMemory, wall_rows
-from agents.shield.backup import braking, min_clearance
+from agents.shield.backup import braking, escape, min_clearance
 from agents.shield.config import ShieldConfig
 from agents.shield.filter_qp import FilterQP, reachable_bounds
+from agents.shield.memory import TrackMemory
 from planners.mpc import MPCConfig
 from soccer_env.envs.actions import action_to_command
 from soccer_env.sim.robot import MotionLimits, limit_acceleration
@@ -102,6 +105,7 @@ class SafetyShield(Controller):
         r = self._mapper.robot
         self._limits = MotionLimits.from_config(r)
         self._umin, self._umax = self._limits.v_min, self._limits.v_max
+        self._box = (self._umin, self._umax)
         self._obstacles = ObstacleConverter(
             r.radius, cfg.margin, cfg.obstacle_range, cfg.margin_per_m
         )
@@ -112,6 +116,16 @@ class SafetyShield(Controller):
             min(cfg.obstacle_range, max_range),
             moving_horizon=cfg.memory_moving,
             stale_rows=cfg.memory_stale,
+        )
+        self._tracks = TrackMemory(
+            cfg.track_static_memory,
+            cfg.track_moving_memory,
+            cfg.track_predict,
+            cfg.track_static_growth,
+            cfg.track_moving_growth,
+            cfg.track_max_growth,
+            fov,
+            min(cfg.obstacle_range, max_range),
         )
         bounds = (tuple(self._umin), tuple(self._umax))
         if self.qp is None or bounds != self._qp_bounds:
@@ -126,6 +140,10 @@ class SafetyShield(Controller):
                 osqp_eps_rel=cfg.osqp_eps,
                 osqp_max_iter=cfg.osqp_max_iter,
             )
+            if cfg.memory_model == "track":
+                # Moving circles need planners.mpc's velocity rows (session 7); only the track
+                # memory gives velocities, so the default shield does not depend on them.
+                mpc = dataclasses.replace(mpc, velocity_horizon=cfg.velocity_horizon)
             self.qp = FilterQP(mpc, self._weights, np.array(cfg.axis_weight))
             self._qp_bounds = bounds
         else:
@@ -135,6 +153,7 @@ class SafetyShield(Controller):
         self._last_time: float | None = None
         self._tick = _DEFAULT_TICK
         self.keep_out = np.zeros((0, 3))
+        self.keep_out_velocity: np.ndarray | None = None
         self.stats = ShieldStats()
         self.status = "pass"
 
@@ -175,17 +194,12 @@ class SafetyShield(Controller):
 
     def _filter(self, proposal: np.ndarray, info: dict[str, Any]) -> np.ndarray:
         cfg, st = self.config, self.stats
+        original, raw_kick = proposal, bool(proposal[3] > 0)
         est = info["estimate"]
         pose = np.asarray(est["pose"], dtype=float)
         now = float(info.get("time", 0.0))
         self._advance_velocity(now)
-        bodies = self._memory(
-            est["obstacles"], pose, now, est.get("obstacle_velocity"), est.get("obstacle_age")
-        )
-        keep_out = self._obstacles(bodies, pose, self._memory.speeds)
-        if cfg.moving_inflation > 0.0 and keep_out.shape[0]:
-            # A moving body may be anywhere within speed x lookahead by the time it matters.
-            keep_out[:, 2] += cfg.moving_inflation * np.minimum(self._obstacles.speeds, 2.0)
+        keep_out, vel = self._bodies(est, pose, now)
         if cfg.walls is not None:
             clearance = self._mapper.robot.radius + cfg.wall_margin
             walls = wall_rows(pose, cfg.walls, clearance, cfg.wall_range, no_closer=False)
@@ -197,48 +211,110 @@ class SafetyShield(Controller):
             walls[:, 2] = np.minimum(walls[:, 2], near)
             if walls.shape[0]:
                 keep_out = np.vstack((keep_out, walls))
-        self.keep_out = keep_out
+                if vel is not None:
+                    vel = np.vstack((vel, np.zeros((walls.shape[0], 2))))
+        self.keep_out, self.keep_out_velocity = keep_out, vel
+        vh = cfg.velocity_horizon
         self.status = "pass"
-        if keep_out.shape[0] == 0:
-            return proposal
         u_p = action_to_command(proposal, self._mapper.robot)[:3]
+        # Backwards the camera sees nothing: a body there was never seen (the replays' most
+        # frequent contact of the SAC policy), so backing is slowed to blind_speed.
+        blind = cfg.blind_speed
+        capped = blind is not None and u_p[0] < -blind
+        if blind is not None and capped:
+            u_p = u_p.copy()
+            u_p[0] = -blind
+            self.status = "capped"
+            proposal = self._mapper(float(u_p[0]), float(u_p[1]), float(u_p[2]), raw_kick)
+        passed = proposal if not capped else self._changed(original, u_p)
+        if keep_out.shape[0] == 0:
+            return passed
         a_max, dt, n, v = self._limits.a_max, cfg.dt, cfg.horizon, self._v
         # Braking after one control tick of the proposal, delayed by dt / 2 (>= the tick).
         v_next = limit_acceleration(v, u_p, self._limits, self._tick)
-        if min_clearance(pose, braking(v_next, a_max, dt, n), dt, keep_out) >= 0.0:
-            return proposal
+        if min_clearance(pose, braking(v_next, a_max, dt, n), dt, keep_out, vel, vh) >= 0.0:
+            return passed
         lo, hi = reachable_bounds(v, self._umin, self._umax, a_max, dt, n)
         hold = np.clip(u_p, lo, hi)  # the proposal held (mean velocity per step)
-        if min_clearance(pose, hold, dt, keep_out) >= 0.0:
-            return proposal
+        if min_clearance(pose, hold, dt, keep_out, vel, vh) >= 0.0:
+            return passed
         st.qp_solves += 1
         assert self.qp is not None
-        sol = self.qp.filter(pose, hold[0], hold, keep_out, lo, hi)
+        sol = self.qp.filter(pose, hold[0], hold, keep_out, lo, hi, vel)
         if not sol.ok:
             st.qp_failures += 1
-            return self._fallback(proposal, pose, keep_out)
+            if capped:
+                st.interventions -= 1
+                st.change_sum -= float(np.linalg.norm(passed[:3] - original[:3]))
+            return self._fallback(original, proposal, pose, keep_out)
         u0 = sol.u[0]
         if np.abs(u0 - hold[0]).max() <= cfg.pass_tolerance:
-            return proposal
+            return passed
         self.status = "filtered"
+        if capped:  # counted once per tick
+            st.interventions -= 1
+            st.change_sum -= float(np.linalg.norm(passed[:3] - original[:3]))
         # u_0 is the mean velocity over the first step; a ramp at a_max reaching 2 u_0 - v at
         # its end has that mean, so that is the command.
-        return self._changed(proposal, np.clip(2.0 * u0 - v, self._umin, self._umax))
+        return self._changed(original, np.clip(2.0 * u0 - v, self._umin, self._umax))
 
-    def _fallback(self, proposal: np.ndarray, pose: np.ndarray, keep_out: np.ndarray) -> np.ndarray:
-        """The safer (larger predicted clearance) of the proposal and braking from now."""
+    def _bodies(
+        self, est: dict[str, Any], pose: np.ndarray, now: float
+    ) -> tuple[np.ndarray, np.ndarray | None]:
+        """Keep-out circles of the perceived and remembered bodies and their velocities (None:
+        all standing, or ``velocity_horizon`` 0)."""
+        cfg = self.config
+        args = (est["obstacles"], pose, now, est.get("obstacle_velocity"), est.get("obstacle_age"))
+        if cfg.memory_model == "baseline":
+            bodies = self._memory(*args)
+            keep_out = self._obstacles(bodies, pose, self._memory.speeds)
+            vel = None
+        else:
+            bodies = self._tracks(*args)
+            near = np.hypot(bodies[:, 0] - pose[0], bodies[:, 1] - pose[1]) <= cfg.obstacle_range
+            v = self._tracks.velocities[near]
+            keep_out = self._obstacles(bodies[near], pose, self._tracks.speeds[near])
+            # A track's uncertainty growth never swallows the robot (it did not move toward
+            # the body; inside a circle the QP is slack-active and slow to fail): "no closer".
+            d = np.hypot(keep_out[:, 0] - pose[0], keep_out[:, 1] - pose[1]) - 0.01
+            base = keep_out[:, 2] - self._tracks.growth[near]
+            keep_out[:, 2] = np.maximum(base, np.minimum(keep_out[:, 2], d))
+            vel = v if cfg.velocity_horizon > 0.0 and np.any(v) else None
+        if cfg.moving_inflation > 0.0 and keep_out.shape[0]:
+            # A moving body may be anywhere within speed x lookahead by the time it matters.
+            keep_out[:, 2] += cfg.moving_inflation * np.minimum(self._obstacles.speeds, 2.0)
+        return keep_out, vel
+
+    def _fallback(
+        self, original: np.ndarray, proposal: np.ndarray, pose: np.ndarray, keep_out: np.ndarray
+    ) -> np.ndarray:
+        """The safest (largest predicted clearance, braking after one tick) of the proposal
+        (``original`` capped, see ``blind_speed``), braking from now and, with
+        ``escape_push``, the proposal projected out of the circles it is in or at
+        (:func:`~agents.shield.backup.escape`)."""
         cfg, st = self.config, self.stats
         a_max, dt, n = self._limits.a_max, cfg.dt, cfg.horizon
         u_p = action_to_command(proposal, self._mapper.robot)[:3]
         v_next = limit_acceleration(self._v, u_p, self._limits, self._tick)
-        c_prop = min_clearance(pose, braking(v_next, a_max, dt, n), dt, keep_out)
-        c_brake = min_clearance(pose, braking(self._v, a_max, dt, n), dt, keep_out)
-        choice = "proposal" if c_prop >= c_brake else "braking"
+        vel, vh = self.keep_out_velocity, cfg.velocity_horizon
+        c_prop = min_clearance(pose, braking(v_next, a_max, dt, n), dt, keep_out, vel, vh)
+        c_brake = min_clearance(pose, braking(self._v, a_max, dt, n), dt, keep_out, vel, vh)
+        options = [("proposal", c_prop), ("braking", c_brake)]
+        if cfg.escape_push is not None:
+            u_esc = escape(pose, u_p, keep_out, cfg.escape_band, cfg.escape_push, *self._box)
+            v_esc = limit_acceleration(self._v, u_esc, self._limits, self._tick)
+            c_esc = min_clearance(pose, braking(v_esc, a_max, dt, n), dt, keep_out, vel, vh)
+            options.append(("escape", c_esc))
+        choice = max(options, key=lambda o: o[1])[0]  # the first of equals
         st.fallback[choice] = st.fallback.get(choice, 0) + 1
         self.status = f"fallback_{choice}"
         if choice == "proposal":
-            return proposal
-        return self._changed(proposal, np.zeros(3))  # a stop command: the env brakes at a_max
+            if proposal is original:
+                return proposal
+            return self._changed(original, u_p)
+        if choice == "escape":
+            return self._changed(original, u_esc)
+        return self._changed(original, np.zeros(3))  # a stop command: the env brakes at a_max
 
     def _changed(self, proposal: np.ndarray, u0: np.ndarray) -> np.ndarray:
         st = self.stats
