@@ -201,6 +201,28 @@ class BaselineConfig:
         around the current circles. Off: 1.0 s and 2.5 s gave -0.01 / +0.01 collisions per
         episode and +0.3 s to the ball on the 200 train episodes of the opponent selection set
         (docs/baseline.md).
+    :ivar bump_retreat: after a contact the robot feels (``info["rewards"]["collision"]``, see
+        :mod:`agents.baseline.bump`) its goal is a point ``bump_distance`` away from the body it
+        touched for this long [s], >= 0 (0: off, walk on as before). 0.25 s: the env counts a
+        new contact with the same body once the pair has been apart that long
+        (``COLLISION_DEBOUNCE``), so a robot bouncing back into a body is counted again.
+        Off: 0.25 s gave +0.03 [-0.09, +0.15] collisions per episode on the 200 train
+        episodes of the opponent selection set, and every variant (``bump_sideways``,
+        ``bump_margin``, 0.25-1.0 s) more (docs/baseline.md, fourth pass): backing off gives
+        up progress to the ball and lengthens the time beside the bodies that keep coming.
+    :ivar bump_distance: how far the back-off goal is from the robot's place at the contact
+        [m], > 0 (0.5: a touching pair of 0.3 m radii is 0.6 m apart, so 0.5 m more puts the
+        robot just outside the 0.7 m keep-out circle, ~0.4 s of walking).
+    :ivar bump_sideways: the back-off from a body seen moving (faster than 0.3 m/s) goes out
+        of its way, mostly across its velocity, rather than straight away from it, where a body
+        walking on follows the robot. Off: with ``bump_retreat`` 0.5 it gave +0.17
+        [+0.05, +0.30] collisions per episode (train).
+    :ivar bump_margin: > 0: instead of the back-off goal, for ``bump_retreat`` after a contact
+        the keep-out circles whose boundary is within 0.3 m of the robot grow by this [m], >= 0
+        (0: the back-off goal). DAVG then plans out of them and the cf-MPC's rows push the robot
+        off the body while it keeps its goal. 0.1-0.2: one to two of ``margin``. Off: 0.1 m for
+        0.25 s gave +0.03 [-0.07, +0.15] (train) and +0.11 [+0.03, +0.21] (validation)
+        collisions per episode, 0.2 m for 1.0 s +0.18 [+0.02, +0.37] (train).
     :ivar mpc: the tracker's settings; ``None``: defaults with ``max_obstacles`` 4 (LMPC) or 8
         (NMPC) nearest keep-out circles as the MPC's collision constraints.
     """
@@ -261,6 +283,10 @@ class BaselineConfig:
     wall_range: float = 1.0  # m
     inside_push: float = 0.0  # m
     moving_circles: float = 0.0  # s
+    bump_retreat: float = 0.0  # s
+    bump_distance: float = 0.5  # m
+    bump_sideways: bool = False
+    bump_margin: float = 0.0  # m
     # None: MPCConfig(max_obstacles=4) for the LMPC, 8 for the NMPC. The LMPC's 4 nearest
     # keep-out circles are its collision constraints (DAVG plans around all of them): on the
     # 840-episode report its records were identical to 8 slots, and with 8 perceived bodies its

@@ -65,6 +65,9 @@ def check_config(cfg: BaselineConfig) -> None:
         ("wall_range", True),
         ("inside_push", False),
         ("moving_circles", False),
+        ("bump_retreat", False),
+        ("bump_distance", True),
+        ("bump_margin", False),
     ):
         v = getattr(cfg, name)
         if not _number(v) or (v <= 0 if lo_open else v < 0):
@@ -91,6 +94,8 @@ def check_config(cfg: BaselineConfig) -> None:
         raise ValueError(f"search_occlusion must be a bool, got {cfg.search_occlusion!r}")
     if not isinstance(cfg.free_side_wait, bool):
         raise ValueError(f"free_side_wait must be a bool, got {cfg.free_side_wait!r}")
+    if not isinstance(cfg.bump_sideways, bool):
+        raise ValueError(f"bump_sideways must be a bool, got {cfg.bump_sideways!r}")
     if not isinstance(cfg.free_side, bool):
         raise ValueError(f"free_side must be a bool, got {cfg.free_side!r}")
     if not isinstance(cfg.ball_predict, bool):

@@ -37,9 +37,10 @@ plan on another route round a body replaces the current one only when clearly ch
 (``switch_cost``). The goal choice lives in :mod:`agents.baseline.goal`, the reference timing in
 :mod:`agents.baseline.reference`.
 
-Never raises inside :meth:`act`: a planner exception, an MPC ``FAILED`` status or a non-finite
-command give the safe fallback (the MPC's own shifted-previous-inputs fallback, else a stop).
-"""
+Options of session 8: after a contact the robot feels (its collision reward), a back-off goal
+or grown circles at hand (``bump_retreat``, :mod:`agents.baseline.bump`). Never raises inside
+:meth:`act`: a planner exception, an MPC ``FAILED`` status or a non-finite command give the safe
+fallback (the MPC's own shifted-previous-inputs fallback, else a stop)."""
 
 from __future__ import annotations
 
@@ -51,7 +52,9 @@ import numpy as np
 
 from agents.base import Controller, structured_info
 from agents.baseline.actions import ActionMapper
+from agents.baseline.bump import BumpGuard
 from agents.baseline.config import BaselineConfig
+from agents.baseline.drawing import HORIZON, KEEP_OUT, NEW_PATH, OLD_PATH, draw_plan
 from agents.baseline.free_side import covered_ball_goal
 from agents.baseline.goal import GoalChooser, camera_of
 from agents.baseline.mpc_rows import circle_velocities, mpc_rows, row_velocities
@@ -62,13 +65,7 @@ from agents.baseline.stats import ControllerStats
 from planners.davg import DAVGPlanner
 from planners.mpc import LinearMPC, MPCSolution, NonlinearMPC
 
-__all__ = ["DAVGMPCController"]
-
-# Fig. 13's colours: red for the new path, blue for the old one; the MPC horizon in yellow.
-NEW_PATH = (230, 40, 40)
-OLD_PATH = (60, 110, 255)
-HORIZON = (255, 220, 0)
-KEEP_OUT = (255, 140, 0)
+__all__ = ["HORIZON", "KEEP_OUT", "NEW_PATH", "OLD_PATH", "DAVGMPCController"]
 
 
 class DAVGMPCController(Controller):
@@ -102,6 +99,7 @@ class DAVGMPCController(Controller):
         self._memory = self._make_memory(None)
         self._trajectory = robot_trajectory(cfg.trajectory, self._mapper.robot)
         self._make_search(None)
+        self._bump = BumpGuard(cfg.bump_retreat, cfg.bump_distance, sideways=cfg.bump_sideways)
         self._clear_episode()
 
     def _make_memory(self, robot: Any) -> ObstacleMemory:
@@ -138,6 +136,7 @@ class DAVGMPCController(Controller):
         self._side_goal: np.ndarray | None = None  # the last free-side goal at a covered ball
         self._keep_vel: np.ndarray | None = None  # velocities of keep_out's circles, or None
         self._memory.reset()
+        self._bump.reset()
 
     def reset(self, seed: int | None, info: dict[str, Any]) -> None:
         """New episode: limits, radius and camera (for the obstacle memory) from
@@ -201,22 +200,29 @@ class DAVGMPCController(Controller):
         bodies = self._memory(
             est["obstacles"], pose, now, est.get("obstacle_velocity"), est.get("obstacle_age")
         )
-        mem = self._memory
+        mem, r = self._memory, self._mapper.robot
         planned_bodies, speeds = with_predicted(
             bodies, mem.speeds, mem.velocities, cfg.predict_horizon
         )
         keep_out = self._obstacles(planned_bodies, pose, speeds)
         self.keep_out = keep_out
         self._keep_vel = self._circle_velocities(bodies, planned_bodies)
+        back = self._bump(info, pose, bodies, r.radius, self._last_vx, now, mem.velocities)
+        if cfg.bump_margin > 0.0:  # grow the circles at hand instead of a back-off goal
+            keep_out = self.keep_out = self._bump.grown(keep_out, pose, cfg.bump_margin, now)
+            back = None
         goal: np.ndarray | None
         if point is not None:
             goal = point
         else:
             goal, omega, searching = self._goals.choose(pose, info, bodies, keep_out, now)
             st.searching += searching
-            if goal is None:  # turn on the spot to look
+            if goal is None and back is None:  # turn on the spot to look
                 return self._guarded_spin(omega, pose, keep_out)
         at_ball = self._goals.is_ball
+        if back is not None:  # a contact was felt: step away from the body first
+            goal, at_ball = back, False
+        assert goal is not None
         ball = goal
         if at_ball and cfg.free_side:
             goal = self._free_side(pose, goal, keep_out)
@@ -248,11 +254,7 @@ class DAVGMPCController(Controller):
             st.mpc_failures += 1
             u = np.zeros(3)
         # Kick only at the ball: while searching, ``goal`` is a search point.
-        kick = (
-            cfg.kick
-            and at_ball
-            and float(np.hypot(*(ball - pose[:2]))) < self._mapper.robot.radius + 0.3
-        )
+        kick = cfg.kick and at_ball and float(np.hypot(*(ball - pose[:2]))) < r.radius + 0.3
         self._last_vx = float(u[0])
         action = self._mapper(float(u[0]), float(u[1]), float(u[2]), kick)
         t5 = time.perf_counter()
@@ -375,19 +377,9 @@ class DAVGMPCController(Controller):
 
     # ------------------------------------------------------------------------------ drawing
     def draw(self, overlay: Any) -> None:
-        """The Fig. 13 view: old path (blue), new path (red), MPC horizon (yellow), keep-out
-        circles (orange). Draws on top of what the overlay holds; the caller clears it."""
-        if self.old_path is not None and len(self.old_path) >= 2:
-            overlay.polyline(self.old_path, color=OLD_PATH, width=2)
-            overlay.circles(self.old_path, 0.05, color=OLD_PATH)
-        if self.path is not None and len(self.path) >= 2:
-            overlay.polyline(self.path, color=NEW_PATH, width=3)
-            overlay.circles(self.path, 0.06, color=NEW_PATH)
-        if self.solution is not None:
-            overlay.polyline(self.solution.x[:, :2], color=HORIZON, width=2)
-            overlay.circles(self.solution.x[:, :2], 0.03, color=HORIZON)
-        if len(self.keep_out):
-            overlay.circles(self.keep_out[:, :2], self.keep_out[:, 2], color=KEEP_OUT)
+        """The Fig. 13 view (:func:`agents.baseline.drawing.draw_plan`)."""
+        horizon = None if self.solution is None else self.solution.x
+        draw_plan(overlay, self.old_path, self.path, horizon, self.keep_out)
 
     def episode_stats(self) -> dict[str, Any]:
         """Counters (deterministic) and mean stage times in ms (wall clock) of this episode."""
