@@ -42,26 +42,11 @@ class SplitLagrangianHessian(LagrangianHessian):
     def write(self, it: Iterate, nlp: NLPTerms, y: np.ndarray | None) -> np.ndarray:
         if y is None or not self._split:
             return super().write(it, nlp, y)
-        lay, n = self.lay, self.n
         data = self.data
-        data[:] = lay.p_base
-        used = nlp.used
-        if used:
-            y_obs = y[lay.r_obs : lay.r_ub].reshape(n, -1)[:, :used]
-            lam2 = np.minimum(y_obs, 0.0).sum(axis=1)
-            lam2 *= 2.0
-        else:
-            lam2 = self._zero_n
-        # As in LagrangianHessian.write: c = conj(nu) exp(i theta) dt per dynamics row 1..N-1.
-        nu = y[3 : 3 * n].reshape(n - 1, 3)[:, :2].view(np.complex128)[:, 0]
-        c = np.conj(nu)
-        c *= nlp.rot[1:]
-        h_tt = (c * it.vel[1:]).real
-        lam_min, b_tt, b_tv, inv_vv = self._fast_pd  # type: ignore[misc]
-        g0, g1 = c.imag + b_tv[0], c.real + b_tv[1]
-        quad = (inv_vv[0, 0] * g0) * g0
-        quad += (2.0 * inv_vv[0, 1] * g0 + inv_vv[1, 1] * g1) * g1
-        ok = (h_tt - quad) >= -b_tt  # (theta, vx, vy) part of block k has eigenvalues >= floor
+        data[:] = self.lay.p_base
+        lam2, c, h_tt = self._curvature(it, nlp, y)
+        lam_min = self._fast_pd[0]  # type: ignore[index]
+        ok = self._theta_blocks_pd(c, h_tt)  # (theta, vx, vy) of block k: eigenvalues >= floor
         pos = self._base_xy + lam2
         if lam2.min() < lam_min:
             np.maximum(pos, _EIG_FLOOR, out=pos)

@@ -189,14 +189,13 @@ class LagrangianHessian:
         lam_min = f - float(np.linalg.eigvalsh(b[:2, :2]).min())
         return lam_min, float(b[2, 2] - f), b[2, 3:5].copy(), np.linalg.inv(b_vv)
 
-    def write(self, it: Iterate, nlp: NLPTerms, y: np.ndarray | None) -> np.ndarray:
-        """P data at ``it`` (``nlp`` linearised there last) with multipliers ``y``; ``y`` None:
-        Gauss-Newton, the cost Hessian alone."""
+    def _curvature(
+        self, it: Iterate, nlp: NLPTerms, y: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(lam2, c, h_tt)`` at ``it`` with multipliers ``y``: twice the summed collision
+        multipliers of each step (the (x, y) curvature), ``c = conj(nu) rot`` of the dynamics
+        rows k = 1..N-1 and the theta-theta curvature ``Re(c v)``."""
         lay, n = self.lay, self.n
-        data = self.data
-        data[:] = lay.p_base
-        if y is None:
-            return data
         used = nlp.used
         if used:
             y_obs = y[lay.r_obs : lay.r_ub].reshape(n, -1)[:, :used]
@@ -210,24 +209,37 @@ class LagrangianHessian:
         nu = y[3 : 3 * n].reshape(n - 1, 3)[:, :2].view(np.complex128)[:, 0]
         c = np.conj(nu)
         c *= nlp.rot[1:]
-        h_tt = (c * it.vel[1:]).real
+        return lam2, c, (c * it.vel[1:]).real
+
+    def _theta_blocks_pd(self, c: np.ndarray, h_tt: np.ndarray) -> np.ndarray:
+        """Per block 1..N-1: are the (theta, vx, vy) part's eigenvalues >= ``_EIG_FLOOR``?
+        Exact when the cost Hessian splits into (x, y) | (theta, vx, vy) | omega (``_fast_pd``
+        set): the Schur complement of the (vx, vy) part."""
+        _, b_tt, b_tv, inv_vv = self._fast_pd  # type: ignore[misc]
+        g0, g1 = c.imag + b_tv[0], c.real + b_tv[1]
+        quad = (inv_vv[0, 0] * g0) * g0
+        quad += (2.0 * inv_vv[0, 1] * g0 + inv_vv[1, 1] * g1) * g1
+        return (h_tt - quad) >= -b_tt
+
+    def write(self, it: Iterate, nlp: NLPTerms, y: np.ndarray | None) -> np.ndarray:
+        """P data at ``it`` (``nlp`` linearised there last) with multipliers ``y``; ``y`` None:
+        Gauss-Newton, the cost Hessian alone."""
+        lay, n = self.lay, self.n
+        data = self.data
+        data[:] = lay.p_base
+        if y is None:
+            return data
+        lam2, c, h_tt = self._curvature(it, nlp, y)
         fast = self._fast_pd
-        if fast is not None and lam2.min() >= fast[0]:
-            # Exact test of eigenvalues >= _EIG_FLOOR when the cost Hessian splits into
-            # (x, y) | (theta, vx, vy) | omega: (x, y) gets lam2 I; (theta, vx, vy) by the
-            # Schur complement of its (vx, vy) part.
-            _, b_tt, b_tv, inv_vv = fast
-            g0, g1 = c.imag + b_tv[0], c.real + b_tv[1]
-            quad = (inv_vv[0, 0] * g0) * g0
-            quad += (2.0 * inv_vv[0, 1] * g0 + inv_vv[1, 1] * g1) * g1
-            if (h_tt - quad).min() >= -b_tt:
-                data[self._p_xy] = self._base_xy + lam2
-                th = self._base_th.copy()
-                th[0] += h_tt
-                th[1] += c.imag
-                th[2] += c.real
-                data[self._p_th] = th
-                return data
+        # (x, y) gets lam2 I, above the floor here; (theta, vx, vy) by the exact test.
+        if fast is not None and lam2.min() >= fast[0] and self._theta_blocks_pd(c, h_tt).all():
+            data[self._p_xy] = self._base_xy + lam2
+            th = self._base_th.copy()
+            th[0] += h_tt
+            th[1] += c.imag
+            th[2] += c.real
+            data[self._p_th] = th
+            return data
         full = np.zeros((n, 7))  # in the order of _CURV
         full[:, 0] = full[:, 1] = lam2
         full[:-1, 2] = h_tt
