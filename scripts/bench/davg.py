@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from planners.davg import DAVGConfig, DAVGPlanner
+from scripts.bench.clock import CLOCKS, add_clock_argument
 
 FIELD = (14.0, 9.0)  # m, the RoboCup adult-size field of the paper
 PAPER_ROW = {
@@ -103,16 +104,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--scaling-scenes", type=int, default=20, help="random scenes per scaling cell"
     )
-    parser.add_argument(
-        "--clock",
-        choices=("wall", "cpu"),
-        default="wall",
-        help="wall: perf_counter; cpu: this thread's CPU time (thread_time), steadier on a "
-        "loaded machine since time spent descheduled is not counted",
-    )
-
-
-CLOCKS = {"wall": time.perf_counter, "cpu": time.thread_time}
+    add_clock_argument(parser)
 
 
 def _median_ms(fn, scenes, clock=time.perf_counter) -> float:

@@ -15,6 +15,8 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+from scripts.bench.clock import CLOCKS, add_clock_argument
+
 TARGET_RATIO = 1.5
 
 
@@ -30,20 +32,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="perception settings to measure, each 'truth' (ground truth) or a preset name",
     )
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument(
-        "--clock",
-        choices=["wall", "cpu"],
-        default="wall",
-        help="time steps by wall clock, or by this thread's CPU time (steadier when loaded)",
-    )
+    add_clock_argument(parser)
     parser.add_argument(
         "--breakdown",
         action="store_true",
         help="also print where a soccer_env step goes (us per step per stage, CPU time)",
     )
-
-
-_CLOCKS = {"wall": time.perf_counter, "cpu": time.thread_time}
 
 
 def _stepper(
@@ -93,7 +87,7 @@ def make_mpe() -> Any:
 def run(args: argparse.Namespace) -> dict[str, float]:
     envs = {f"soccer_env[{p}]": make_soccer(args, p) for p in args.perception}
     mpe = make_mpe()
-    clock = _CLOCKS[args.clock]
+    clock = CLOCKS[args.clock]
     runners = {name: _stepper(env, args.seed, clock=clock) for name, env in envs.items()}
     runners["mpe2"] = _stepper(mpe, args.seed, clock=clock)
     for r in runners.values():

@@ -32,6 +32,7 @@ import numpy as np
 
 from planners.models import rollout
 from planners.mpc import MPCConfig, NonlinearMPC
+from scripts.bench.clock import CLOCKS, add_clock_argument
 from scripts.bench.mpc import IpoptNMPC, scenario, time_ours
 
 CONFIGS = {
@@ -71,16 +72,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--stress-budget", type=float, default=0.05, help="time_budget of the stress row [s]"
     )
-    parser.add_argument(
-        "--clock",
-        choices=("wall", "cpu"),
-        default="wall",
-        help="wall: perf_counter; cpu: this thread's CPU time (thread_time), steadier on a "
-        "loaded machine since time spent descheduled is not counted",
-    )
-
-
-CLOCKS = {"wall": time.perf_counter, "cpu": time.thread_time}
+    add_clock_argument(parser)
 
 
 def _ipopt_costs(
