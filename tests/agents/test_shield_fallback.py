@@ -10,12 +10,11 @@ import numpy as np
 import pytest
 
 import soccer_env  # noqa: F401  (registers the Gymnasium ids)
-from agents.base import Controller
-from agents.baseline.actions import ActionMapper
 from agents.shield import SafetyShield
 from agents.shield.backup import escape
 from soccer_env.envs.actions import action_to_command
 from soccer_env.scenarios import scenario_from_dict
+from tests.agents.test_shield import Forward
 
 BOX = (np.array([-0.6, -0.6, -2.0]), np.array([2.0, 0.6, 2.0]))
 
@@ -36,18 +35,6 @@ def test_escape_works_in_the_world_frame_of_a_turned_robot():
     edge = np.array([[0.0, 1.0, 1.0]])  # the robot on the edge of a circle ahead
     u = escape(x0, np.array([1.0, 0.0, 0.0]), edge, 0.05, 2.0, *BOX)
     np.testing.assert_allclose(u, [0.0, 0.0, 0.0], atol=1e-12)
-
-
-class Forward(Controller):
-    def __init__(self, speed: float) -> None:
-        self.speed = speed
-        self._map = ActionMapper(None)
-
-    def reset(self, seed: int | None, info: dict[str, Any]) -> None:
-        self._map = ActionMapper(info.get("robot"))
-
-    def act(self, observation: np.ndarray, info: dict[str, Any]) -> np.ndarray:
-        return self._map(self.speed, 0.0, 0.0)
 
 
 def close_env() -> Any:
