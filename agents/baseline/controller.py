@@ -37,8 +37,9 @@ plan on another route round a body replaces the current one only when clearly ch
 (``switch_cost``). The goal choice lives in :mod:`agents.baseline.goal`, the reference timing in
 :mod:`agents.baseline.reference`.
 
-Options of session 8: after a contact the robot feels (its collision reward), a back-off goal
-or grown circles at hand (``bump_retreat``, :mod:`agents.baseline.bump`). Never raises inside
+Options, off by default (measured worse): after a contact the robot feels (its collision
+reward), a back-off goal or grown circles at hand (``bump_retreat``,
+:mod:`agents.baseline.bump`). Never raises inside
 :meth:`act`: a planner exception, an MPC ``FAILED`` status or a non-finite command give the safe
 fallback (the MPC's own shifted-previous-inputs fallback, else a stop)."""
 
